@@ -37,11 +37,13 @@ def _suffix(path) -> str:
     return Path(path).suffix.lower()
 
 
-def load(path, **options):
+def load(path, *, allow_external: bool = True, **options):
     """A ``Motion`` (or ``Skeleton`` for URDF and model names) from a file, by its extension.
 
     ``options`` go to the format's reader (``fps``/``clip`` for H-Anim, ``animation``/``fps``
-    for glTF, ``scale`` for BVH).
+    for glTF, ``scale`` for BVH). ``allow_external=False`` refuses any file the document
+    references (glTF buffers and images other than ``data:`` URIs or the GLB BIN chunk); use
+    it for files from strangers. The other formats read no referenced files.
     """
     p = Path(path)
     ext = _suffix(p)
@@ -63,7 +65,7 @@ def load(path, **options):
     if ext in (".gltf", ".glb"):
         from .gltf import load_gltf
 
-        return load_gltf(p, **options)
+        return load_gltf(p, allow_external=allow_external, **options)
     if ext == ".urdf":
         from .urdf import load_urdf
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import base64
 import json
 import math
+import re
 import struct
 from pathlib import Path
 
@@ -29,6 +30,8 @@ __all__ = ["save_gltf", "load_gltf", "gltf_document"]
 _FLOAT, _UBYTE, _USHORT, _UINT = 5126, 5121, 5123, 5125
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+#: the largest buffer read (bytes); bigger declared byteLengths are refused before reading
+MAX_BUFFER_BYTES = 256 * 2**20
 _DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
            5126: np.float32}
 
@@ -416,25 +419,112 @@ def _read_document(p: Path):
     return doc, blob
 
 
+_SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
+
+
+def _check_uri(uri, pointer: str, folder: Path, allow_external: bool, error) -> Path | None:
+    """The file a non-``data:`` ``uri`` names: a relative path resolving inside ``folder``
+    (no absolute path, no ``..`` or symbolic link out of it, no other scheme); ``None`` for a
+    ``data:`` URI. ``error(pointer, message)`` makes the ``ParseError``."""
+    from urllib.parse import unquote
+
+    if not isinstance(uri, str):
+        raise error(pointer, f"uri must be a string, got {type(uri).__name__}")
+    if uri.startswith("data:"):
+        return None
+    if not allow_external:
+        raise error(pointer, f"external file {uri[:80]!r} refused: only data: URIs and "
+                             "GLB-embedded buffers are allowed here")
+    rel = unquote(uri)
+    if (not rel or "\0" in rel or _SCHEME.match(rel) or rel.startswith(("/", "\\"))):
+        raise error(pointer, f"{uri[:80]!r} is not a relative path (only data: URIs and "
+                             "files in the glTF file's own folder are read)")
+    root = folder.resolve()
+    try:
+        target = (root / rel).resolve()
+    except (OSError, RuntimeError, ValueError):
+        raise error(pointer, f"cannot resolve {uri[:80]!r}") from None
+    if not target.is_relative_to(root):
+        raise error(pointer, f"{uri[:80]!r} points outside the glTF file's folder")
+    return target
+
+
 class _Reader:
-    def __init__(self, doc, blob, p: Path):
+    def __init__(self, doc, blob, p: Path, allow_external: bool = True):
         self.doc, self.p = doc, p
         self.buffers = []
-        for i, b in enumerate(doc.get("buffers", [])):
+        buffers = doc.get("buffers", [])
+        if not isinstance(buffers, list):
+            raise self.at("/buffers", "must be a list")
+        for i, b in enumerate(buffers):
+            where = f"/buffers/{i}"
+            if not isinstance(b, dict):
+                raise self.at(where, "must be an object")
+            length = b.get("byteLength")
+            if isinstance(length, bool) or not isinstance(length, int) or not (
+                    1 <= length <= MAX_BUFFER_BYTES):
+                raise self.at(f"{where}/byteLength", f"must be an integer from 1 to "
+                                                     f"{MAX_BUFFER_BYTES}, got {length!r}")
             uri = b.get("uri")
             if uri is None:
                 if blob is None:
-                    raise self.error(f"buffers[{i}] has no uri and there is no GLB BIN chunk")
-                self.buffers.append(blob)
-            elif uri.startswith("data:"):
-                try:
-                    self.buffers.append(base64.b64decode(uri.split(",", 1)[1], validate=True))
-                except (ValueError, IndexError):
-                    raise self.error(f"buffers[{i}]: bad base64 data URI") from None
+                    raise self.at(where, "has no uri and there is no GLB BIN chunk")
+                data = blob
             else:
-                from urllib.parse import unquote
+                target = _check_uri(uri, f"{where}/uri", p.parent, allow_external, self.at)
+                data = (self._data_uri(uri, f"{where}/uri") if target is None
+                        else self._file(target, uri, length, f"{where}/uri"))
+            if len(data) < length:
+                raise self.at(f"{where}/byteLength", f"{length} bytes declared, the buffer has "
+                                                     f"{len(data)}")
+            self.buffers.append(data[:length])
+        images = doc.get("images", [])
+        for i, im in enumerate(images if isinstance(images, list) else []):
+            if isinstance(im, dict) and "uri" in im:  # images are not read; only checked
+                _check_uri(im["uri"], f"/images/{i}/uri", p.parent, allow_external, self.at)
 
-                self.buffers.append((p.parent / unquote(uri)).read_bytes())
+    def _data_uri(self, uri: str, pointer: str) -> bytes:
+        head, sep, body = uri.partition(",")
+        if not sep or not head.endswith(";base64"):
+            raise self.at(pointer, "data URI is not base64")
+        try:
+            return base64.b64decode(body, validate=True)
+        except ValueError:
+            raise self.at(pointer, "bad base64 data URI") from None
+
+    def _file(self, target: Path, uri: str, length: int, pointer: str) -> bytes:
+        """At most ``length`` bytes of a regular file no larger than ``length``."""
+        import os
+        import stat
+
+        try:
+            fd = os.open(target, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0)
+                         | getattr(os, "O_NONBLOCK", 0))
+        except OSError as exc:
+            raise self.at(pointer, f"cannot open {uri[:80]!r}: {exc.strerror}") from None
+        try:
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode):
+                raise self.at(pointer, f"{uri[:80]!r} is not a regular file")
+            if st.st_size > length:
+                raise self.at(pointer, f"{uri[:80]!r} has {st.st_size} bytes, more than the "
+                                       f"{length} of byteLength")
+            chunks, left = [], length
+            while left > 0:
+                chunk = os.read(fd, left)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                left -= len(chunk)
+            return b"".join(chunks)
+        except OSError as exc:
+            raise self.at(pointer, f"cannot read {uri[:80]!r}: {exc.strerror}") from None
+        finally:
+            os.close(fd)
+
+    def at(self, pointer: str, msg: str) -> ParseError:
+        """A ``ParseError`` naming the file and the JSON pointer."""
+        return ParseError(f"{pointer}: {msg}", str(self.p))
 
     def error(self, msg):
         return ParseError(msg, str(self.p))
@@ -524,13 +614,17 @@ def _sample(interp: str, times, values, at, rotation: bool):
     return out
 
 
-def load_gltf(path, *, animation: int | str = 0, fps: float | None = None):
+def load_gltf(path, *, animation: int | str = 0, fps: float | None = None,
+              allow_external: bool = True):
     """Read the skeleton (the first skin's joints) and one animation of a glTF 2.0 file.
 
     animation: index or name of the animation. fps: resample at this rate; ``None`` keeps the
     keys as frames when every channel shares one evenly spaced time accessor (as manikin writes),
     else samples at 30 fps. Returns a ``Motion`` (one frame, the bind pose, without animation).
     Node scale, morph weights and sparse accessors are not supported (``ParseError``).
+    allow_external: read buffers from files next to ``path`` (a ``uri`` must be a relative path
+    inside its folder, to a regular file no larger than ``byteLength``); ``False`` accepts
+    only ``data:`` URIs and the GLB BIN chunk (for files from strangers, e.g. uploads).
     """
     from ..motion import Motion
     from ..rotations import quat_apply, quat_multiply
@@ -538,7 +632,7 @@ def load_gltf(path, *, animation: int | str = 0, fps: float | None = None):
 
     p = Path(path)
     doc, blob = _read_document(p)
-    reader = _Reader(doc, blob, p)
+    reader = _Reader(doc, blob, p, allow_external)
     nodes = doc.get("nodes", [])
     parent_of = {}
     for i, n in enumerate(nodes):

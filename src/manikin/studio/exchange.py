@@ -7,6 +7,8 @@ extension) and returned as bytes for ``client.send_file_download``.
 Import: an uploaded file's bytes are parsed as data by the same readers as the command line
 (``app.load_file_figure``); a file that does not parse raises a ``ManikinError`` carrying the
 parser's message (with the upload's name instead of the temporary path) and adds nothing.
+An uploaded glTF may reference no file (``allow_external=False``: data URIs and the GLB BIN
+chunk only), so an upload cannot read the server's disk.
 """
 
 from __future__ import annotations
@@ -97,6 +99,10 @@ def import_upload(state: StudioState, filename: str, content: bytes, x: float = 
         path = Path(tmp) / (stem + ext)
         path.write_bytes(bytes(content))
         try:
+            if ext in (".gltf", ".glb"):  # an upload may reference no file of the server
+                from ..io.gltf import load_gltf
+
+                load_gltf(path, allow_external=False)
             return load_file_figure(state, path, x, name=Path(base).stem,
                                     source={"upload": base})
         except ParseError as exc:
