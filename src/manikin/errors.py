@@ -52,3 +52,8 @@ class ParseError(ManikinError, ValueError):
         elif line is not None:
             where = f"line {line}: "
         super().__init__(where + message)
+
+
+class ManikinWarning(UserWarning):
+    """Something manikin read and skipped or repaired (e.g. a ``USE`` of an undefined name in an
+    H-Anim file's geometry); the message names the file and line."""

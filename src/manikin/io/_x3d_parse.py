@@ -21,9 +21,28 @@ import re
 from dataclasses import dataclass, field
 
 from ..errors import ParseError
+from ._limits import MAX_DEPTH, gunzip
 
 # ----------------------------------------------------------------------------------------
 # Scene model
+
+
+#: node type of the placeholder a ``USE`` of an undefined name leaves (its ``def_name`` is the
+#: name): an error inside a joint hierarchy, skipped with a warning elsewhere (geometry, sites)
+UNDEFINED_USE = "(undefined USE)"
+
+
+def _use(defs: dict, name: str, open_ids: set, path, line: int, undefined: list) -> Node:
+    """The node a ``USE name`` names; a placeholder if there is none; an error if it is an
+    ancestor of the USE (a cycle)."""
+    node = defs.get(name)
+    if node is None:
+        node = Node(UNDEFINED_USE, line, name, path=path)
+        undefined.append(node)
+        return node
+    if id(node) in open_ids:
+        raise ParseError(f"USE {name!r} inside the node it names: a cycle", path, line)
+    return node
 
 
 class IsRef:
@@ -154,6 +173,8 @@ class Scene:
     defs: dict[str, Node]
     routes: list[Route]
     protos: dict[str, Proto]
+    #: ``UNDEFINED_USE`` placeholders, one per ``USE`` of a name never DEFined before it
+    undefined: list = field(default_factory=list)
 
     def walk(self):
         """Every node reachable from the top level once, depth first (PROTO bodies excluded)."""
@@ -208,6 +229,8 @@ def _number(word: str):
             return float(int(word, 16))
         except ValueError:
             return None
+        except OverflowError:  # more digits than a double holds: not finite, rejected later
+            return -math.inf if word.startswith("-") else math.inf
     return None
 
 
@@ -248,6 +271,14 @@ class _ClassicParser:
         self.routes: list[Route] = []
         self.protos: dict[str, Proto] = {}
         self.last_line = self.toks[-1].line if self.toks else 1
+        self.open: set[int] = set()  # ids of the nodes being parsed (the USE's ancestors)
+        self.depth = 0
+        self.undefined: list[Node] = []
+
+    def deeper(self, line: int) -> None:
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise ParseError(f"nodes nested more than {MAX_DEPTH} levels deep", self.path, line)
 
     # ---- token helpers -----------------------------------------------------------------
     def peek(self, k: int = 0) -> _Tok | None:
@@ -356,7 +387,9 @@ class _ClassicParser:
         name = self.word("a PROTO name").value
         defaults = self.interface(name, with_values=True)
         self.expect("{", f"to open the body of PROTO {name}")
+        self.deeper(t.line)
         body = self.statements({}, until="}")
+        self.depth -= 1
         self.protos[name] = Proto(name, t.line, defaults, body)
 
     def externproto(self) -> None:
@@ -388,10 +421,7 @@ class _ClassicParser:
             return None
         if t.kind == "word" and t.value == "USE":
             name = self.word("a DEF name after USE")
-            if name.value not in defs:
-                raise ParseError(f"USE {name.value!r}: no node was DEFined with that name "
-                                 "before this point", self.path, name.line)
-            return defs[name.value]
+            return _use(defs, name.value, self.open, self.path, name.line, self.undefined)
         def_name = None
         if t.kind == "word" and t.value == "DEF":
             def_name = self.word("a name after DEF").value
@@ -400,8 +430,23 @@ class _ClassicParser:
             raise ParseError(f"expected a node, got {_show(t)}", self.path, t.line)
         node = Node(t.value, t.line, def_name, path=self.path)
         if def_name is not None:
-            defs[def_name] = node  # before the body: a node may USE itself only after; fine
+            defs[def_name] = node  # before the body: a USE of it inside is a cycle (refused)
         self.expect("{", f"after node type {t.value}")
+        self.deeper(t.line)
+        self.open.add(id(node))
+        self.body(node, t, defs)
+        self.open.discard(id(node))
+        self.depth -= 1
+        proto = self.protos.get(node.type)
+        if proto is not None:  # PROTO instance: fill in the interface defaults
+            for k, v in proto.defaults.items():
+                if k not in node.fields:
+                    node.fields[k] = v
+                    node.field_lines[k] = node.line
+        return node
+
+    def body(self, node: Node, t: _Tok, defs: dict) -> None:
+        """The fields of ``node`` up to its closing brace."""
         while True:
             f = self.next(f"'}}' to close node {t.value} (opened at line {t.line})")
             if f.kind == "punct" and f.value == "}":
@@ -427,13 +472,6 @@ class _ClassicParser:
                 continue
             node.fields[f.value] = self.value(defs, f"field {f.value} of {t.value}")
             node.field_lines[f.value] = f.line
-        proto = self.protos.get(node.type)
-        if proto is not None:  # PROTO instance: fill in the interface defaults
-            for k, v in proto.defaults.items():
-                if k not in node.fields:
-                    node.fields[k] = v
-                    node.field_lines[k] = node.line
-        return node
 
     def value(self, defs: dict, what: str) -> list:
         t = self.peek()
@@ -507,7 +545,7 @@ def parse_classic(text: str, path: str | None = None) -> Scene:
                          "'#X3D V4.0'", path, 1)
     p = _ClassicParser(text, path)
     nodes, defs = p.parse_file()
-    return Scene(path, encoding, nodes, defs, p.routes, p.protos)
+    return Scene(path, encoding, nodes, defs, p.routes, p.protos, p.undefined)
 
 
 # ----------------------------------------------------------------------------------------
@@ -530,6 +568,8 @@ def parse_xml(data: bytes, path: str | None = None) -> Scene:
     # stack entries: (element name, Node or None, container field for children)
     stack: list[tuple[str, Node | None]] = []
     state = {"root": None, "proto_depth": 0, "proto_defs": None, "scene": False}
+    open_ids: set[int] = set()  # the nodes of ``stack`` (a USE of one of them is a cycle)
+    undefined: list[Node] = []
 
     def line() -> int:
         return parser.CurrentLineNumber
@@ -588,11 +628,7 @@ def parse_xml(data: bytes, path: str | None = None) -> Scene:
             stack.append((name, _FieldValue(owner, attrs["name"])))
             return
         if "USE" in attrs:
-            use = attrs["USE"]
-            if use not in defs:
-                raise ParseError(f"USE={use!r}: no node was DEFined with that name before this "
-                                 "point", path, line())
-            node = defs[use]
+            node = _use(defs, attrs["USE"], open_ids, path, line(), undefined)
         else:
             ntype = attrs.get("name", "ProtoInstance") if name == "ProtoInstance" else name
             node = Node(ntype, line(), attrs.get("DEF"), xml=True, path=path)
@@ -613,9 +649,12 @@ def parse_xml(data: bytes, path: str | None = None) -> Scene:
         else:
             attach(node, attrs.get("containerField"))
         stack.append((name, node))
+        open_ids.add(id(node))
 
     def end(name):
-        stack.pop()
+        _, node = stack.pop()
+        if node is not None:
+            open_ids.discard(id(node))
         if name in ("ProtoDeclare", "ExternProtoDeclare"):
             state["proto_depth"] -= 1
 
@@ -626,9 +665,14 @@ def parse_xml(data: bytes, path: str | None = None) -> Scene:
     except expat.ExpatError as exc:
         raise ParseError(f"malformed XML: {expat.errors.messages[exc.code]}", path,
                          exc.lineno) from None
+    except ParseError:
+        raise
+    except (LookupError, ValueError) as exc:  # the encoding declaration names no codec expat has
+        raise ParseError(f"unsupported XML encoding: {exc}", path, parser.CurrentLineNumber
+                         or 1) from None
     if state["root"] is None:
         raise ParseError("empty file: no <X3D> element", path, 1)
-    return Scene(path, "XML", top, defs, routes, protos)
+    return Scene(path, "XML", top, defs, routes, protos, undefined)
 
 
 class _FieldValue(Node):
@@ -642,16 +686,12 @@ class _FieldValue(Node):
 
 def parse_file(path) -> Scene:
     """Parse ``.x3d`` (XML) or ``.x3dv`` / ``.wrl`` (ClassicVRML / VRML97) by content."""
-    import gzip
     from pathlib import Path
 
     p = Path(path)
     data = p.read_bytes()
     if data[:2] == b"\x1f\x8b":  # .x3dz / .wrz
-        try:
-            data = gzip.decompress(data)
-        except (OSError, EOFError) as exc:
-            raise ParseError(f"corrupt gzip data: {exc}", str(p)) from None
+        data = gunzip(data, p)
     stripped = data.lstrip(b"\xef\xbb\xbf \t\r\n")
     if stripped.startswith(b"<"):
         return parse_xml(data, str(p))

@@ -46,6 +46,7 @@ from ..errors import ManikinError, ParseError, SkeletonError
 from ..motion import Motion
 from ..rotations import euler_from_quat, quat_from_euler
 from ..skeleton import EndSite, Joint, Skeleton
+from ._limits import MAX_SAMPLES, check_motion
 
 __all__ = ["load_bvh", "parse_bvh", "save_bvh", "format_bvh", "DEFAULT_ORDER"]
 
@@ -359,6 +360,9 @@ def _parse_motion(lines, motion_line, n_channels, path):
     if not np.all(np.isfinite(values)):
         _locate_bad_number(lines, data_start, path)
     expected = n_frames * n_channels
+    if n_channels == 0 and n_frames > MAX_SAMPLES:  # frames made of nothing: bounded
+        raise ParseError(f"Frames: {n_frames} frames without channels is more than the "
+                         f"{MAX_SAMPLES:,} a file may expand to", path, frames_line + 1)
     if values.size != expected:
         _frame_count_error(lines, data_start, frames_line, n_frames, n_channels, values.size, path)
     return values.reshape(n_frames, n_channels), frame_time, ft_text
@@ -484,8 +488,8 @@ def parse_bvh(text: str, path: str | os.PathLike | None = None, scale: float = 1
         "bvh_scale": float(scale),
         "source": path_s,
     }
-    return Motion(skeleton, rotations, root_positions, translations, frame_time, name=name,
-                  metadata=metadata)
+    return check_motion(Motion(skeleton, rotations, root_positions, translations, frame_time,
+                               name=name, metadata=metadata), path_s)
 
 
 def load_bvh(path: str | os.PathLike, scale: float = 1.0) -> Motion:
@@ -632,14 +636,20 @@ def format_bvh(motion: Motion | Skeleton, order: str = DEFAULT_ORDER) -> str:
     def vec(v) -> str:
         return " ".join(_num(x) for x in _format_values(np.asarray(v)))
 
-    def write(j: int, depth: int) -> None:
+    # depth first without recursion: ("open", j, depth) writes the joint's head and schedules
+    # its children, then ("close", j, depth) writes its end sites and closing brace
+    todo: list[tuple[str, int, int]] = [("open", 0, 0)]
+    while todo:
+        step, j, depth = todo.pop()
         pad = "\t" * depth
-        out.append(f"{pad}{'ROOT' if j == 0 else 'JOINT'} {sk.names[j]}")
-        out.append(pad + "{")
-        out.append(f"{pad}\tOFFSET {vec(sk.offsets[j])}")
-        out.append(f"{pad}\tCHANNELS {len(channels[j])} {' '.join(channels[j])}".rstrip())
-        for c in children.get(j, []):
-            write(c, depth + 1)
+        if step == "open":
+            out.append(f"{pad}{'ROOT' if j == 0 else 'JOINT'} {sk.names[j]}")
+            out.append(pad + "{")
+            out.append(f"{pad}\tOFFSET {vec(sk.offsets[j])}")
+            out.append(f"{pad}\tCHANNELS {len(channels[j])} {' '.join(channels[j])}".rstrip())
+            todo.append(("close", j, depth))
+            todo.extend(("open", c, depth + 1) for c in reversed(children.get(j, [])))
+            continue
         sites = sites_of.get(j, [])
         if not sites and not children.get(j) and sk.names[j] not in no_end:
             off = 0.25 * sk.offsets[j]
@@ -650,7 +660,6 @@ def format_bvh(motion: Motion | Skeleton, order: str = DEFAULT_ORDER) -> str:
                         f"{pad}\t\tOFFSET {vec(sk.end_site_offsets[e])}", f"{pad}\t}}"])
         out.append(pad + "}")
 
-    write(0, 0)
     ft_text = meta.get("bvh_frame_time_text")
     if not (isinstance(ft_text, str) and _float_or_none(ft_text) == motion.frame_time):
         ft_text = repr(float(motion.frame_time))

@@ -20,12 +20,14 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import ManikinError, ParseError
-from ._x3d_parse import Node, Scene, parse_file
+from ..errors import ManikinError, ManikinWarning, ParseError
+from ._limits import check_motion, sample_count
+from ._x3d_parse import UNDEFINED_USE, Node, Scene, parse_file
 
 __all__ = ["load_hanim", "load_hanim_clip", "save_hanim", "motion_from_scene"]
 
@@ -47,6 +49,8 @@ def quat_from_sfrotation(r) -> np.ndarray:
     """
     r = np.asarray(r, dtype=np.float64)
     axis = r[..., :3]
+    big = np.max(np.abs(axis), axis=-1, keepdims=True)  # scaled first: no overflow, no underflow
+    axis = axis / np.where(big > 0, big, 1.0)
     n = np.linalg.norm(axis, axis=-1, keepdims=True)
     half = 0.5 * r[..., 3:4]
     safe = np.where(n > 0, n, 1.0)
@@ -183,9 +187,16 @@ def _collect(h: Node):
                 inner.add(id(c))
         roots = [n for n in listed if id(n) not in inner]
 
-    def visit(node: Node, parent: int, depth: int):
-        if depth > 5000:
-            raise node.error("hierarchy nested too deeply")
+    for n in h.nodes("joints"):
+        if n.type == UNDEFINED_USE:
+            raise ParseError(f"USE {n.def_name!r} in the humanoid's joints: no node was "
+                             "DEFined with that name before this point", n.path, n.line)
+    stack = [(r, -1) for r in reversed(roots)]  # depth first, parents before children
+    while stack:
+        node, parent = stack.pop()
+        if node.type == UNDEFINED_USE:
+            raise ParseError(f"USE {node.def_name!r} in the joint hierarchy: no node was "
+                             "DEFined with that name before this point", node.path, node.line)
         if node.type in JOINT_TYPES:
             if id(node) in seen:
                 raise node.error("the same joint appears twice in the hierarchy (USE of a joint "
@@ -194,23 +205,17 @@ def _collect(h: Node):
             seen[id(node)] = len(joints)
             joints.append(j)
             me = len(joints) - 1
-            for c in node.nodes("children"):
-                visit(c, me, depth + 1)
-            return
+            stack.extend((c, me) for c in reversed(node.nodes("children")))
+            continue
         if node.type in SITE_TYPES:
             if parent >= 0:
                 name = node.string("name") or node.def_name or f"{joints[parent].name}_site"
                 t = np.array(node.vector("translation", 3, (0.0, 0.0, 0.0)))
                 sites.append((name, parent, t, node))
-            return
+            continue
         if node.type in HUMANOID_TYPES:
-            return
-        for f in _DESCEND:
-            for c in node.nodes(f):
-                visit(c, parent, depth + 1)
-
-    for r in roots:
-        visit(r, -1, 0)
+            continue
+        stack.extend((c, parent) for f in reversed(_DESCEND) for c in reversed(node.nodes(f)))
     n_roots = sum(1 for j in joints if j.parent < 0)
     if n_roots != 1:
         names = [j.name for j in joints if j.parent < 0]
@@ -322,6 +327,10 @@ def motion_from_scene(scene: Scene, *, fps=None, clip=None, humanoid=None, names
         raise ManikinError(f"fps must be a positive number, got {fps}")
     h = _find_humanoid(scene, humanoid)
     joints, sites = _collect(h)
+    for u in scene.undefined:  # outside the joint hierarchy (else _collect raised)
+        warnings.warn(ManikinWarning(f"{scene.path}:{u.line}: USE {u.def_name!r}: no node was "
+                                     "DEFined with that name before this point; skipped"),
+                      stacklevel=3)
 
     # names
     valid = set(HANIM2_NAMES)
@@ -414,7 +423,7 @@ def motion_from_scene(scene: Scene, *, fps=None, clip=None, humanoid=None, names
             frame_time = cycle * float(np.mean(np.diff(fractions)))
         else:
             rate = fps or 30.0
-            n = int(math.floor(cycle * rate + 1e-9)) + 1
+            n = sample_count(cycle, rate, J, scene.path, f"TimeSensor {chosen!r} cycleInterval")
             fractions = np.arange(n) / (rate * cycle)
             frame_time = 1.0 / rate
     meta = {"hanim_clips": list(clips), "hanim_clip": chosen, "source_format": scene.encoding,
@@ -444,8 +453,8 @@ def motion_from_scene(scene: Scene, *, fps=None, clip=None, humanoid=None, names
         if translations is not None:
             translations = translations * s_h
             translations[:, 0] = skeleton.offsets[0]
-    return Motion(skeleton, rotations, root_positions, translations, frame_time,
-                  name=h.string("name") or "", metadata=meta)
+    return check_motion(Motion(skeleton, rotations, root_positions, translations, frame_time,
+                               name=h.string("name") or "", metadata=meta), scene.path)
 
 
 def load_hanim_clip(path, *, clip: str | None = None, humanoid: str | int | None = None,
@@ -825,14 +834,21 @@ def _xml(top, routes, name: str) -> str:
            "  </head>",
            "  <Scene>"]
 
-    def emit(node: _W, container: str, depth: int):
+    # depth first without recursion: a stack of nodes to write and closing tags
+    todo: list = [(n, "children", 2) for n in reversed(top)]
+    while todo:
+        item = todo.pop()
+        if isinstance(item, str):
+            out.append(item)
+            continue
+        node, container, depth = item
         pad = "  " * depth
         attrs = []
         cf = "" if container == _DEFAULT_CONTAINER.get(node.type, "children") else (
             f" containerField='{container}'")
         if node.use:
             out.append(f"{pad}<{node.type} USE='{node.def_name}'{cf}/>")
-            return
+            continue
         if node.def_name:
             attrs.append(f"DEF='{node.def_name}'")
         kids = []
@@ -852,14 +868,11 @@ def _xml(top, routes, name: str) -> str:
         head = f"{pad}<{node.type}" + "".join(" " + a for a in attrs) + cf
         if not kids:
             out.append(head + "/>")
-            return
+            continue
         out.append(head + ">")
-        for fname, k in kids:
-            emit(k, fname, depth + 1)
-        out.append(f"{pad}</{node.type}>")
+        todo.append(f"{pad}</{node.type}>")
+        todo.extend((k, fname, depth + 1) for fname, k in reversed(kids))
 
-    for n in top:
-        emit(n, "children", 2)
     for a, af, b, bf in routes:
         out.append(f"    <ROUTE fromNode='{a}' fromField='{af}' toNode='{b}' toField='{bf}'/>")
     out += ["  </Scene>", "</X3D>", ""]
@@ -998,36 +1011,42 @@ def _classic(top, routes, name: str, vrml97: bool) -> str:
                f"META \"title\" {_quote(name or 'humanoid')}",
                f"META \"generator\" {_quote('manikin ' + __version__)}", ""]
 
-    def emit(node: _W, depth: int, prefix: str = ""):
+    # depth first without recursion: a stack of nodes to write and of finished lines
+    todo: list = [(n, 0, "") for n in reversed(top)]
+    while todo:
+        item = todo.pop()
+        if isinstance(item, str):
+            out.append(item)
+            continue
+        node, depth, prefix = item
         pad = "  " * depth
         ntype = _VRML97_TYPES.get(node.type, node.type) if vrml97 else node.type
         if node.use:
             out.append(f"{pad}{prefix}USE {node.def_name}")
-            return
+            continue
         d = f"DEF {node.def_name} " if node.def_name else ""
         out.append(f"{pad}{prefix}{d}{ntype} {{")
+        parts: list = []
         for fname, kind, value in node.fields:
             if kind == "node":
-                emit(value, depth + 1, prefix=f"{fname} ")
+                parts.append((value, depth + 1, f"{fname} "))
             elif kind == "nodes":
-                out.append(f"{pad}  {fname} [")
-                for v in value:
-                    emit(v, depth + 2)
-                out.append(f"{pad}  ]")
+                parts.append(f"{pad}  {fname} [")
+                parts += [(v, depth + 2, "") for v in value]
+                parts.append(f"{pad}  ]")
             elif kind == "str":
-                out.append(f"{pad}  {fname} {_quote(value)}")
+                parts.append(f"{pad}  {fname} {_quote(value)}")
             elif kind == "mfstr":
-                out.append(f"{pad}  {fname} [ {' '.join(_quote(s) for s in value)} ]")
+                parts.append(f"{pad}  {fname} [ {' '.join(_quote(s) for s in value)} ]")
             elif kind == "bool":
-                out.append(f"{pad}  {fname} {'TRUE' if value else 'FALSE'}")
+                parts.append(f"{pad}  {fname} {'TRUE' if value else 'FALSE'}")
             elif kind == "mf":
-                out.append(f"{pad}  {fname} [ {value} ]")
+                parts.append(f"{pad}  {fname} [ {value} ]")
             else:
-                out.append(f"{pad}  {fname} {value}")
-        out.append(f"{pad}}}")
+                parts.append(f"{pad}  {fname} {value}")
+        parts.append(f"{pad}}}")
+        todo.extend(reversed(parts))
 
-    for n in top:
-        emit(n, 0)
     for a, af, b, bf in routes:
         out.append(f"ROUTE {a}.{af} TO {b}.{bf}")
     out.append("")
