@@ -80,9 +80,8 @@ def _json_paths(node, path=()):
 
 def _typed(doc, rng: random.Random):
     """The JSON document with one to three values replaced by values of other types."""
-    paths = [p for p in _json_paths(doc) if p]
-    # prefer paths away from the big arrays so every field gets hit
     for _ in range(rng.randint(1, 3)):
+        paths = [p for p in _json_paths(doc) if p]
         if not paths:
             break
         path = rng.choice(paths)
@@ -92,13 +91,11 @@ def _typed(doc, rng: random.Random):
         op = rng.randrange(6)
         if op == 0 and isinstance(node, dict):
             del node[path[-1]]
-            paths = [p for p in _json_paths(doc) if p]
             continue
-        if op == 1:
-            v = node[path[-1]]
-            if isinstance(v, (int, float)) and not isinstance(v, bool):
-                node[path[-1]] = rng.choice([v + 1, v - 1, -v, v * 1000, v + 0.5, 2**32 + v])
-                continue
+        v = node[path[-1]]
+        if op == 1 and isinstance(v, (int, float)) and not isinstance(v, bool):
+            node[path[-1]] = rng.choice([v + 1, v - 1, -v, v * 1000, v + 0.5, 2**32 + v])
+            continue
         node[path[-1]] = rng.choice(JSON_VALUES)
     return doc
 
@@ -109,7 +106,7 @@ def _glb_parts(data: bytes):
         js = data[20:20 + n]
         rest = data[20 + n:]
         return json.loads(js), rest
-    except (struct.error, ValueError):
+    except (struct.error, ValueError, RecursionError):
         return None, None
 
 
@@ -140,15 +137,16 @@ def _one(reader: str, data: bytes, rng: random.Random) -> bytes:
     if reader in ("gltf", "glb", "project") and op < 5:  # structured JSON mutation
         if reader == "glb":
             doc, rest = _glb_parts(data)
-            if doc is not None:
-                return _glb(_typed(doc, rng), rest)
+            try:
+                if doc is not None:
+                    return _glb(_typed(doc, rng), rest)
+            except RecursionError:
+                pass
         else:
             try:
-                doc = json.loads(data)
-            except ValueError:
-                doc = None
-            if doc is not None:
-                return json.dumps(_typed(doc, rng)).encode()
+                return json.dumps(_typed(json.loads(data), rng)).encode()
+            except (ValueError, RecursionError):
+                pass
     if op == 0 or op == 1:
         b = bytearray(data)
         for _ in range(rng.randint(1, 8)):

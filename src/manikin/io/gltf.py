@@ -18,20 +18,20 @@ import json
 import math
 import re
 import struct
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import ManikinError, ParseError
+from ..errors import ManikinError, ManikinWarning, ParseError
 from ..rotations import quat_continuous
+from ._limits import MAX_BUFFER_BYTES, MAX_ITEMS, check_motion, sample_count
 
 __all__ = ["save_gltf", "load_gltf", "gltf_document"]
 
 _FLOAT, _UBYTE, _USHORT, _UINT = 5126, 5121, 5123, 5125
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
-#: the largest buffer read (bytes); bigger declared byteLengths are refused before reading
-MAX_BUFFER_BYTES = 256 * 2**20
 _DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32,
            5126: np.float32}
 
@@ -381,6 +381,14 @@ def save_gltf(motion, path, *, interpolation: str | None = None, binary: bool | 
 # import
 
 
+_TOP_ARRAYS = ("accessors", "animations", "bufferViews", "buffers", "images", "meshes", "nodes",
+               "scenes", "skins")
+
+
+def _reject_constant(name):
+    raise ValueError(f"{name} is not JSON")
+
+
 def _read_document(p: Path):
     raw = p.read_bytes()
     blob = None
@@ -400,7 +408,7 @@ def _read_document(p: Path):
             chunk = raw[off + 8: off + 8 + n]
             if len(chunk) != n:
                 raise ParseError("truncated GLB chunk", str(p))
-            if kind == b"JSON":
+            if kind == b"JSON" and js is None:
                 js = chunk
             elif kind == b"BIN\0" and blob is None:
                 blob = chunk
@@ -411,15 +419,32 @@ def _read_document(p: Path):
     else:
         text = raw.decode("utf-8-sig", errors="replace")
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
         raise ParseError(f"invalid JSON: {exc.msg}", str(p), exc.lineno) from None
-    if not isinstance(doc, dict) or str(doc.get("asset", {}).get("version", "")) [:1] != "2":
-        raise ParseError("not a glTF 2.0 document (asset.version must be 2.0)", str(p))
+    except ValueError as exc:  # NaN / Infinity
+        raise ParseError(f"invalid JSON: {exc}", str(p)) from None
+    except RecursionError:
+        raise ParseError("invalid JSON: nested too deeply", str(p)) from None
+    if not isinstance(doc, dict):
+        raise ParseError("not a glTF 2.0 document: the JSON is not an object", str(p))
+    asset = doc.get("asset")
+    version = asset.get("version") if isinstance(asset, dict) else None
+    if not isinstance(version, str) or version[:1] != "2":
+        raise ParseError("not a glTF 2.0 document (/asset/version must be \"2.0\")", str(p))
+    for key in _TOP_ARRAYS:
+        items = doc.get(key, [])
+        if not isinstance(items, list):
+            raise ParseError(f"/{key}: must be an array, got {type(items).__name__}", str(p))
+        for i, item in enumerate(items):
+            if not isinstance(item, dict):
+                raise ParseError(f"/{key}/{i}: must be an object, got {type(item).__name__}",
+                                 str(p))
     return doc, blob
 
 
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
+_MISSING = object()
 
 
 def _check_uri(uri, pointer: str, folder: Path, allow_external: bool, error) -> Path | None:
@@ -450,21 +475,15 @@ def _check_uri(uri, pointer: str, folder: Path, allow_external: bool, error) -> 
 
 
 class _Reader:
+    """The document's buffers, and typed, range-checked access to its fields: every error is a
+    ``ParseError`` naming the file and the JSON pointer."""
+
     def __init__(self, doc, blob, p: Path, allow_external: bool = True):
         self.doc, self.p = doc, p
         self.buffers = []
-        buffers = doc.get("buffers", [])
-        if not isinstance(buffers, list):
-            raise self.at("/buffers", "must be a list")
-        for i, b in enumerate(buffers):
+        for i, b in enumerate(doc.get("buffers", [])):
             where = f"/buffers/{i}"
-            if not isinstance(b, dict):
-                raise self.at(where, "must be an object")
-            length = b.get("byteLength")
-            if isinstance(length, bool) or not isinstance(length, int) or not (
-                    1 <= length <= MAX_BUFFER_BYTES):
-                raise self.at(f"{where}/byteLength", f"must be an integer from 1 to "
-                                                     f"{MAX_BUFFER_BYTES}, got {length!r}")
+            length = self.integer(b, "byteLength", where, 1, MAX_BUFFER_BYTES)
             uri = b.get("uri")
             if uri is None:
                 if blob is None:
@@ -478,9 +497,8 @@ class _Reader:
                 raise self.at(f"{where}/byteLength", f"{length} bytes declared, the buffer has "
                                                      f"{len(data)}")
             self.buffers.append(data[:length])
-        images = doc.get("images", [])
-        for i, im in enumerate(images if isinstance(images, list) else []):
-            if isinstance(im, dict) and "uri" in im:  # images are not read; only checked
+        for i, im in enumerate(doc.get("images", [])):
+            if "uri" in im:  # images are not read; only checked
                 _check_uri(im["uri"], f"/images/{i}/uri", p.parent, allow_external, self.at)
 
     def _data_uri(self, uri: str, pointer: str) -> bytes:
@@ -529,57 +547,122 @@ class _Reader:
     def error(self, msg):
         return ParseError(msg, str(self.p))
 
+    # ---- typed fields ----------------------------------------------------------------
+    def integer(self, obj: dict, key: str, where: str, lo: int = 0, hi: int | None = None,
+            default=_MISSING) -> int:
+        v = obj.get(key, default)
+        if v is _MISSING:
+            raise self.at(f"{where}/{key}", "missing")
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi is not None
+                                                                        and v > hi):
+            rng = f"from {lo}" + (f" to {hi}" if hi is not None else "")
+            raise self.at(f"{where}/{key}", f"must be an integer {rng}, got {v!r:.40}")
+        return v
+
+    def index(self, obj: dict, key: str, where: str, array: str, default=_MISSING) -> int:
+        """An index into the top-level ``array`` (``default`` when absent)."""
+        n = len(self.doc.get(array, []))
+        if key not in obj and default is not _MISSING:
+            return default
+        if n == 0:
+            raise self.at(f"{where}/{key}", f"the file has no {array}")
+        return self.integer(obj, key, where, 0, n - 1)
+
+    def numbers(self, obj: dict, key: str, where: str, n: int, default) -> np.ndarray:
+        v = obj.get(key, default)
+        if (not isinstance(v, list) or len(v) != n or not all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+            raise self.at(f"{where}/{key}", f"must be {n} numbers, got {v!r:.60}")
+        a = np.array(v, dtype=np.float64)
+        if not np.all(np.isfinite(a)):
+            raise self.at(f"{where}/{key}", "must be finite")
+        return a
+
+    def array(self, obj: dict, key: str, where: str) -> list:
+        v = obj.get(key, [])
+        if not isinstance(v, list):
+            raise self.at(f"{where}/{key}", f"must be an array, got {type(v).__name__}")
+        return v
+
+    def object(self, obj: dict, key: str, where: str) -> dict:
+        v = obj.get(key, {})
+        if not isinstance(v, dict):
+            raise self.at(f"{where}/{key}", f"must be an object, got {type(v).__name__}")
+        return v
+
     def get(self, key, i, what):
         items = self.doc.get(key, [])
-        if not isinstance(i, int) or not 0 <= i < len(items):
-            raise self.error(f"{what}: {key}[{i}] does not exist (the file has {len(items)})")
+        if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(items):
+            raise self.error(f"{what}: {key}[{i!r:.40}] does not exist (the file has "
+                             f"{len(items)})")
         return items[i]
 
-    def accessor(self, i, what) -> np.ndarray:
-        a = self.get("accessors", i, what)
+    def accessor(self, i: int, what: str) -> np.ndarray:
+        """Accessor ``i`` as float64 ``(count, components)``, every value finite."""
+        a = self.doc["accessors"][i]
+        where = f"/accessors/{i}"
         if "sparse" in a:
-            raise self.error(f"accessors[{i}]: sparse accessors are not supported")
-        n = _COMPONENTS.get(a.get("type"))
-        dtype = _DTYPES.get(a.get("componentType"))
-        count = a.get("count")
-        if n is None or dtype is None or not isinstance(count, int):
-            raise self.error(f"accessors[{i}]: bad type/componentType/count")
+            raise self.at(where, "sparse accessors are not supported")
+        n = _COMPONENTS.get(a.get("type")) if isinstance(a.get("type"), str) else None
+        if n is None:
+            raise self.at(f"{where}/type", f"must be one of {', '.join(_COMPONENTS)}")
+        ctype = a.get("componentType")
+        dtype = _DTYPES.get(ctype) if isinstance(ctype, int) and not isinstance(
+            ctype, bool) else None
+        if dtype is None:
+            raise self.at(f"{where}/componentType", f"must be one of "
+                                                    f"{', '.join(map(str, _DTYPES))}")
+        count = self.integer(a, "count", where, 1, MAX_ITEMS // n)
+        normalized = a.get("normalized", False)
+        if not isinstance(normalized, bool) or (normalized and dtype == np.float32):
+            raise self.at(f"{where}/normalized", "must be false, or true for integer types")
         if "bufferView" not in a:
             return np.zeros((count, n))
-        v = self.get("bufferViews", a["bufferView"], f"accessors[{i}]")
-        data = self.buffers[v.get("buffer", 0)]
+        vi = self.index(a, "bufferView", where, "bufferViews")
+        v = self.doc["bufferViews"][vi]
+        vw = f"/bufferViews/{vi}"
+        data = self.buffers[self.index(v, "buffer", vw, "buffers")]
         item = np.dtype(dtype).itemsize * n
-        stride = v.get("byteStride", item)
-        start = v.get("byteOffset", 0) + a.get("byteOffset", 0)
-        need = start + (count - 1) * stride + item if count else start
-        if need > len(data) or need > v.get("byteOffset", 0) + v.get("byteLength", 0):
-            raise self.error(f"accessors[{i}]: {count} items do not fit in bufferView "
-                             f"{a['bufferView']}")
+        v_off = self.integer(v, "byteOffset", vw, 0, default=0)
+        v_len = self.integer(v, "byteLength", vw, 1)
+        stride = self.integer(v, "byteStride", vw, item, 252, default=item)
+        if v_off + v_len > len(data):
+            raise self.at(vw, f"bytes {v_off}..{v_off + v_len} are outside its buffer of "
+                              f"{len(data)}")
+        start = v_off + self.integer(a, "byteOffset", where, 0, default=0)
+        need = start + (count - 1) * stride + item
+        if need > v_off + v_len:
+            raise self.at(f"{where}/count", f"{count} items do not fit in bufferView {vi}")
         out = np.ndarray((count, n), dtype=dtype, buffer=data, offset=start,
                          strides=(stride, np.dtype(dtype).itemsize)).astype(np.float64)
-        if a.get("normalized"):
+        if normalized:
             out /= float(np.iinfo(dtype).max)
         if not np.all(np.isfinite(out)):
-            raise self.error(f"accessors[{i}] ({what}) holds NaN or infinite values")
+            raise self.at(where, f"({what}) holds NaN or infinite values")
         return out
 
 
 def _node_trs(node, where, reader):
+    """Translation ``(3,)`` and unit wxyz rotation ``(4,)`` of a node (scale must be 1)."""
     from ..rotations import quat_from_matrix
 
     if "matrix" in node:
-        m = np.asarray(node["matrix"], dtype=np.float64).reshape(4, 4).T
+        m = reader.numbers(node, "matrix", where, 16, None).reshape(4, 4).T
         lin = m[:3, :3]
-        s = np.linalg.norm(lin, axis=0)
-        if np.any(np.abs(s - 1.0) > 1e-5):
-            raise reader.error(f"{where}: scaled nodes are not supported (scale {s.tolist()})")
+        if (not np.allclose(lin.T @ lin, np.eye(3), rtol=0, atol=1e-5)
+                or np.linalg.det(lin) <= 0 or not np.allclose(m[3], [0, 0, 0, 1])):
+            raise reader.at(f"{where}/matrix", "only rotation + translation matrices are "
+                                               "supported (no scale, shear or reflection)")
         return m[:3, 3].copy(), quat_from_matrix(lin)
-    s = np.asarray(node.get("scale", [1, 1, 1]), dtype=np.float64)
+    s = reader.numbers(node, "scale", where, 3, [1, 1, 1])
     if np.any(np.abs(s - 1.0) > 1e-5):
-        raise reader.error(f"{where}: scaled nodes are not supported (scale {s.tolist()})")
-    t = np.asarray(node.get("translation", [0, 0, 0]), dtype=np.float64)
-    r = _wxyz(np.asarray(node.get("rotation", [0, 0, 0, 1]), dtype=np.float64))
-    return t, r / np.linalg.norm(r)
+        raise reader.at(f"{where}/scale", f"scaled nodes are not supported (scale {s.tolist()})")
+    t = reader.numbers(node, "translation", where, 3, [0, 0, 0])
+    r = _wxyz(reader.numbers(node, "rotation", where, 4, [0, 0, 0, 1]))
+    norm = np.linalg.norm(r)
+    if not 1e-6 < norm < 1e6:
+        raise reader.at(f"{where}/rotation", f"not a rotation quaternion (norm {norm:g})")
+    return t, r / norm
 
 
 def _sample(interp: str, times, values, at, rotation: bool):
@@ -630,19 +713,34 @@ def load_gltf(path, *, animation: int | str = 0, fps: float | None = None,
     from ..rotations import quat_apply, quat_multiply
     from ..skeleton import EndSite, Joint, Skeleton
 
+    if fps is not None and not (isinstance(fps, (int, float)) and fps > 0
+                                and math.isfinite(fps)):
+        raise ManikinError(f"fps must be a positive number, got {fps!r}")
     p = Path(path)
     doc, blob = _read_document(p)
     reader = _Reader(doc, blob, p, allow_external)
     nodes = doc.get("nodes", [])
-    parent_of = {}
+    parent_of: dict[int, int] = {}
+    kids_of: list[list[int]] = []
     for i, n in enumerate(nodes):
-        for c in n.get("children", []):
-            if not isinstance(c, int) or not 0 <= c < len(nodes):
-                raise reader.error(f"nodes[{i}].children: node {c} does not exist")
+        kids = reader.array(n, "children", f"/nodes/{i}")
+        for k, c in enumerate(kids):
+            if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c < len(nodes):
+                raise reader.at(f"/nodes/{i}/children/{k}", f"node {c!r:.40} does not exist")
+            if c in parent_of or c == i:
+                raise reader.at(f"/nodes/{i}/children/{k}", f"node {c} has two parents or is "
+                                                            "its own child")
             parent_of[c] = i
+        kids_of.append(kids)
     skins = doc.get("skins", [])
     if skins:
-        joint_nodes = list(skins[0].get("joints", []))
+        joint_nodes = reader.array(skins[0], "joints", "/skins/0")
+        for k, j in enumerate(joint_nodes):
+            if isinstance(j, bool) or not isinstance(j, int) or not 0 <= j < len(nodes):
+                raise reader.at(f"/skins/0/joints/{k}", f"node {j!r:.40} does not exist (the "
+                                                        f"file has {len(nodes)} nodes)")
+        if len(set(joint_nodes)) != len(joint_nodes):
+            raise reader.at("/skins/0/joints", "a node is listed twice")
     else:
         joint_nodes = [i for i, n in enumerate(nodes) if "mesh" not in n]
     if not joint_nodes:
@@ -651,35 +749,41 @@ def load_gltf(path, *, animation: int | str = 0, fps: float | None = None,
     roots = [j for j in joint_nodes if parent_of.get(j) not in jset]
     if len(roots) != 1:
         raise reader.error(f"the skeleton must have one root joint, got {len(roots)}: "
-                           f"{[nodes[r].get('name', r) for r in roots]}")
+                           f"{[str(nodes[r].get('name', r))[:40] for r in roots[:10]]}")
     # joint order: depth first from the root
-    order, stack = [], [roots[0]]
+    order, stack, seen = [], [roots[0]], set()
     while stack:
         j = stack.pop()
+        if j in seen:
+            raise reader.at(f"/nodes/{j}/children", "the node hierarchy has a cycle")
+        seen.add(j)
         order.append(j)
-        stack.extend(reversed([c for c in nodes[j].get("children", []) if c in jset]))
+        stack.extend(reversed([c for c in kids_of[j] if c in jset]))
     if len(order) != len(jset):
         raise reader.error("skin joints are not one connected tree")
     index = {n: k for k, n in enumerate(order)}
     names, used = [], set()
     for k, j in enumerate(order):
-        nm = str(nodes[j].get("name") or f"joint{k}")
+        nm = nodes[j].get("name")
+        nm = nm if isinstance(nm, str) and nm else f"joint{k}"
         base, s = nm, 2
         while nm in used:
             nm = f"{base}_{s}"
             s += 1
         used.add(nm)
         names.append(nm)
-    trs = [_node_trs(nodes[j], f"nodes[{j}]", reader) for j in order]
+    trs = [_node_trs(nodes[j], f"/nodes/{j}", reader) for j in order]
     # the root's non-joint ancestors
     anc_r, anc_t = np.array([1.0, 0, 0, 0]), np.zeros(3)
     a = parent_of.get(roots[0])
-    chain = []
+    chain: list[int] = []
     while a is not None:
+        if a in chain or a in jset:
+            raise reader.at(f"/nodes/{a}/children", "the node hierarchy has a cycle")
         chain.append(a)
         a = parent_of.get(a)
     for a in reversed(chain):
-        t, r = _node_trs(nodes[a], f"nodes[{a}]", reader)
+        t, r = _node_trs(nodes[a], f"/nodes/{a}", reader)
         anc_t = anc_t + quat_apply(anc_r, t)
         anc_r = quat_multiply(anc_r, r)
     rest_root = anc_t + quat_apply(anc_r, trs[0][0])
@@ -693,26 +797,31 @@ def load_gltf(path, *, animation: int | str = 0, fps: float | None = None,
                             rest=tuple(r)))
     sites = []
     for k, j in enumerate(order):  # leaf children that are not joints: end sites
-        for c in nodes[j].get("children", []):
+        for c in kids_of[j]:
             n = nodes[c]
-            if c in jset or n.get("children") or "mesh" in n or "camera" in n:
+            if c in jset or kids_of[c] or "mesh" in n or "camera" in n:
                 continue
-            t, _ = _node_trs(n, f"nodes[{c}]", reader)
-            nm = str(n.get("name") or f"{names[k]}_end")
+            t, _ = _node_trs(n, f"/nodes/{c}", reader)
+            nm = n.get("name")
+            nm = nm if isinstance(nm, str) and nm else f"{names[k]}_end"
             while nm in used:
                 nm += "_"
             used.add(nm)
             sites.append(EndSite(nm, names[k], tuple(t)))
-    scene_name = str(doc["scenes"][0].get("name", "")) if doc.get("scenes") else ""
-    skeleton = Skeleton(tuple(joints), tuple(sites), scene_name)
+    scenes = doc.get("scenes", [])
+    scene_name = scenes[0].get("name", "") if scenes else ""
+    skeleton = Skeleton(tuple(joints), tuple(sites),
+                        scene_name if isinstance(scene_name, str) else "")
     J = len(order)
 
     anims = doc.get("animations", [])
     rest_rot = np.array([r for _, r in trs])
     rest_t = np.array([t for t, _ in trs])
+    meta = {"source_format": "glTF"}
     if not anims:
-        return Motion(skeleton, skeleton.rest_rotations[None].copy(), rest_root[None],
-                      frame_time=1.0 / (fps or 30.0), metadata={"source_format": "glTF"})
+        return check_motion(Motion(skeleton, skeleton.rest_rotations[None].copy(),
+                                   rest_root[None], frame_time=1.0 / (fps or 30.0),
+                                   metadata=meta), str(p))
     if isinstance(animation, str):
         match = [k for k, an in enumerate(anims) if an.get("name") == animation]
         if not match:
@@ -720,39 +829,64 @@ def load_gltf(path, *, animation: int | str = 0, fps: float | None = None,
                                f"{[an.get('name') for an in anims]}")
         animation = match[0]
     an = reader.get("animations", animation, "animation")
+    aw = f"/animations/{animation}"
+    samplers = reader.array(an, "samplers", aw)
     tracks = []
     inputs = set()
-    for ci, ch in enumerate(an.get("channels", [])):
-        tgt = ch.get("target", {})
+    for ci, ch in enumerate(reader.array(an, "channels", aw)):
+        cw = f"{aw}/channels/{ci}"
+        if not isinstance(ch, dict):
+            raise reader.at(cw, "must be an object")
+        tgt = reader.object(ch, "target", cw)
         node, path_ = tgt.get("node"), tgt.get("path")
-        if node not in index or path_ not in ("rotation", "translation"):
+        if not isinstance(node, int) or isinstance(node, bool) or node not in index:
             continue
-        smp = an.get("samplers", [])[ch.get("sampler", -1)] if isinstance(
-            ch.get("sampler"), int) and 0 <= ch["sampler"] < len(an.get("samplers", [])) else None
-        if smp is None:
-            raise reader.error(f"animations[{animation}].channels[{ci}]: bad sampler index")
+        if path_ == "scale":
+            smp = _sampler(reader, samplers, ch, cw, aw)
+            vals = reader.accessor(reader.index(smp, "output", f"{aw}/samplers/"
+                                                f"{ch['sampler']}", "accessors"), "scale")
+            if np.any(np.abs(vals - 1.0) > 1e-5):
+                warnings.warn(ManikinWarning(
+                    f"{p}: {cw}: animated scale of joint {names[index[node]]!r} is not "
+                    "supported and was ignored"), stacklevel=2)
+            continue
+        if path_ not in ("rotation", "translation"):
+            continue
+        smp = _sampler(reader, samplers, ch, cw, aw)
+        sw = f"{aw}/samplers/{ch['sampler']}"
         interp = smp.get("interpolation", "LINEAR")
-        times = reader.accessor(smp["input"], "animation input")[:, 0]
-        values = reader.accessor(smp["output"], "animation output")
+        if interp not in ("LINEAR", "STEP", "CUBICSPLINE"):
+            raise reader.at(f"{sw}/interpolation", "must be LINEAR, STEP or CUBICSPLINE, got "
+                                                   f"{interp!r:.40}")
+        i_acc = reader.index(smp, "input", sw, "accessors")
+        times = reader.accessor(i_acc, "animation input")
+        if times.shape[1] != 1:
+            raise reader.at(f"/accessors/{i_acc}/type", "animation input must be SCALAR")
+        times = times[:, 0]
+        values = reader.accessor(reader.index(smp, "output", sw, "accessors"),
+                                 "animation output")
         per = 3 if interp == "CUBICSPLINE" else 1
         if len(values) != per * len(times):
-            raise reader.error(f"animations[{animation}].samplers[{ch['sampler']}]: "
-                               f"{len(times)} times need {per * len(times)} outputs, got "
-                               f"{len(values)}")
+            raise reader.at(sw, f"{len(times)} times need {per * len(times)} outputs, got "
+                                f"{len(values)}")
         if len(times) > 1 and np.any(np.diff(times) <= 0):
-            raise reader.error(f"animations[{animation}].samplers[{ch['sampler']}]: times are "
-                               "not strictly increasing")
+            raise reader.at(sw, "times are not strictly increasing")
         width = 4 if path_ == "rotation" else 3
         if values.shape[1] != width:
-            raise reader.error(f"animations[{animation}].samplers[{ch['sampler']}]: expected "
-                               f"VEC{width} output for {path_}")
+            raise reader.at(sw, f"expected VEC{width} output for {path_}")
         if path_ == "rotation":
             values = _wxyz(values)  # tangents of CUBICSPLINE keys too
+            keys = values.reshape(len(times), per, 4)[:, per // 2]
+            norm = np.linalg.norm(keys, axis=-1)
+            bad = np.flatnonzero(~(norm > 1e-6))
+            if bad.size:
+                raise reader.at(sw, f"joint {names[index[node]]!r}: key {int(bad[0])} is not a "
+                                    f"rotation quaternion (norm {norm[bad[0]]:g})")
         tracks.append((index[node], path_, interp, times, values))
-        inputs.add(smp["input"])
+        inputs.add(i_acc)
     if not tracks:
-        return Motion(skeleton, skeleton.rest_rotations[None].copy(), rest_root[None],
-                      metadata={"source_format": "glTF"})
+        return check_motion(Motion(skeleton, skeleton.rest_rotations[None].copy(),
+                                   rest_root[None], metadata=meta), str(p))
     t0 = min(t[3][0] for t in tracks)
     t1 = max(t[3][-1] for t in tracks)
     first = tracks[0][3]
@@ -761,22 +895,30 @@ def load_gltf(path, *, animation: int | str = 0, fps: float | None = None,
             and np.allclose(d, d.mean(), rtol=1e-4, atol=1e-7)):
         at = first.copy()
         frame_time = float(d.mean())
-        exact = an.get("extras", {}).get("manikin", {}).get("frameTime") if isinstance(
-            an.get("extras"), dict) and isinstance(an["extras"].get("manikin"), dict) else None
-        if isinstance(exact, (int, float)) and abs(exact - frame_time) <= 1e-6 * frame_time:
+        extras = an.get("extras")
+        mk = extras.get("manikin") if isinstance(extras, dict) else None
+        exact = mk.get("frameTime") if isinstance(mk, dict) else None
+        if (isinstance(exact, (int, float)) and not isinstance(exact, bool)
+                and abs(exact - frame_time) <= 1e-6 * frame_time):
             frame_time = float(exact)  # the float64 frame time manikin wrote
     else:
         rate = fps or 30.0
-        n = int(math.floor((t1 - t0) * rate + 1e-6)) + 1
+        n = sample_count(t1 - t0, rate, J, str(p), f"{aw}: key times {t0:g}..{t1:g}")
         at = t0 + np.arange(n) / rate
         frame_time = 1.0 / rate
     T = len(at)
     rot = np.broadcast_to(rest_rot, (T, J, 4)).copy()
     tr = np.broadcast_to(rest_t, (T, J, 3)).copy()
     for j, path_, interp, times, values in tracks:
-        v = _sample(interp, times, values, at, path_ == "rotation")
+        with np.errstate(all="ignore"):
+            v = _sample(interp, times, values, at, path_ == "rotation")
         if path_ == "rotation":
-            rot[:, j] = v / np.linalg.norm(v, axis=-1, keepdims=True)
+            norm = np.linalg.norm(v, axis=-1, keepdims=True)
+            if not np.all(norm > 1e-9):
+                f = int(np.flatnonzero(~(norm[:, 0] > 1e-9))[0])
+                raise reader.error(f"joint {names[j]!r}: the rotation at {at[f]:g} s is not a "
+                                   "quaternion (zero or non-finite spline)")
+            rot[:, j] = v / norm
         else:
             tr[:, j] = v
     rot[:, 0] = quat_multiply(anc_r, rot[:, 0])
@@ -785,5 +927,18 @@ def load_gltf(path, *, animation: int | str = 0, fps: float | None = None,
     if J > 1 and not np.allclose(tr[:, 1:], rest_t[None, 1:], rtol=0, atol=0):
         translations = tr.copy()
         translations[:, 0] = skeleton.offsets[0]
-    return Motion(skeleton, rot, root_positions, translations, frame_time,
-                  name=str(an.get("name", "")), metadata={"source_format": "glTF"})
+    name = an.get("name", "")
+    return check_motion(Motion(skeleton, rot, root_positions, translations, frame_time,
+                               name=name if isinstance(name, str) else "", metadata=meta),
+                        str(p))
+
+
+def _sampler(reader, samplers: list, ch: dict, cw: str, aw: str) -> dict:
+    si = ch.get("sampler")
+    if isinstance(si, bool) or not isinstance(si, int) or not 0 <= si < len(samplers):
+        raise reader.at(f"{cw}/sampler", f"sampler {si!r:.40} does not exist (the animation has "
+                                         f"{len(samplers)})")
+    smp = samplers[si]
+    if not isinstance(smp, dict):
+        raise reader.at(f"{aw}/samplers/{si}", "must be an object")
+    return smp

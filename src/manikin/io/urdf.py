@@ -41,6 +41,7 @@ import numpy as np
 
 from ..errors import ParseError, ShapeError, SkeletonError, UnknownJointError
 from ..skeleton import Joint, Pose, Skeleton
+from ._limits import check_skeleton
 
 __all__ = [
     "load_urdf",
@@ -95,6 +96,9 @@ def _parse_xml(data: bytes | str, source: str) -> _Node:
     except expat.ExpatError as exc:
         raise ParseError(f"malformed XML: {expat.ErrorString(exc.code)}", source,
                          exc.lineno) from None
+    except (LookupError, ValueError) as exc:  # an encoding declaration expat has no codec for
+        raise ParseError(f"unsupported XML encoding: {exc}", source,
+                         parser.CurrentLineNumber or 1) from None
     if not root:  # pragma: no cover - expat rejects documents without an element
         raise ParseError("no XML element found", source)
     return root[0]
@@ -206,7 +210,8 @@ def _read_joint(node: _Node, links: dict, source: str) -> _UrdfJoint:
     if ax is not None and jtype != "fixed":
         axis = _numbers(_required(ax, "xyz", f"{what} axis", source), 3, f"{what} axis xyz",
                         source, ax.line)
-        norm = math.sqrt(sum(v * v for v in axis))
+        big = max(abs(v) for v in axis)  # scaled first: no overflow, no underflow
+        norm = math.sqrt(sum((v / big) ** 2 for v in axis)) * big if big > 0 else 0.0
         if norm < 1e-12:
             raise ParseError(f"{what}: axis must be non-zero, got {ax.attrib['xyz']!r}",
                              source, ax.line)
@@ -307,9 +312,10 @@ def parse_urdf(text: str | bytes, source: str = "<string>", *,
         "urdf_joint_types": {j.child: j.kind for j in joints},
     }
     try:
-        return Skeleton(tuple(out), (), robot, meta)
+        skeleton = Skeleton(tuple(out), (), robot, meta)
     except SkeletonError as exc:  # pragma: no cover - everything is checked above
         raise ParseError(str(exc), source) from None
+    return check_skeleton(skeleton, source)
 
 
 def load_urdf(path, *, floating_base: bool = False) -> Skeleton:
