@@ -168,11 +168,14 @@ def load_project(state: StudioState, folder) -> bool:
     scene = folder / SCENE_FILE
     if not scene.exists():
         return False
-    text = scene.read_text(encoding="utf-8")
     try:
-        doc = json.loads(text)
+        doc = json.loads(scene.read_bytes().decode("utf-8"), parse_constant=_no_constant)
+    except UnicodeDecodeError as exc:
+        raise ParseError(f"not UTF-8 text (byte {exc.start})", str(scene)) from None
     except json.JSONDecodeError as exc:
         raise ParseError(f"not valid JSON: {exc.msg}", str(scene), exc.lineno) from None
+    except (ValueError, RecursionError) as exc:  # NaN / Infinity, or nested too deeply
+        raise ParseError(f"not valid JSON: {exc}", str(scene)) from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise ParseError(f"not a manikin studio project (expected \"format\": \"{FORMAT}\")",
                          str(scene))
@@ -224,12 +227,23 @@ def load_project(state: StudioState, folder) -> bool:
         except Exception as exc:
             what = f"missing field {exc}" if isinstance(exc, KeyError) else str(exc)
             raise ParseError(f"pose library entry {i}: {what}", str(scene)) from None
-    state.clear()
-    for spec in specs:
-        state.add_figure(**spec)
-    for name, joints, rot, root in poses:
-        state.add_named_pose(name, joints, rot, root)
+    for target in (StudioState(), state):  # a scratch state first: any bad value raises here
+        if target is state:
+            state.clear()
+        try:
+            for spec in specs:
+                target.add_figure(**spec)
+            for name, joints, rot, root in poses:
+                target.add_named_pose(name, joints, rot, root)
+        except Exception as exc:  # a value the state refuses: name the file
+            if target is state:
+                raise
+            raise ParseError(f"invalid value: {exc}", str(scene)) from None
     return True
+
+
+def _no_constant(name):
+    raise ValueError(f"{name} is not JSON")
 
 
 def _timeline(t: dict, n_joints: int) -> dict:
