@@ -7,7 +7,7 @@ PIP    := $(PY) -m pip --disable-pip-version-check -q
 STAMP  := $(VENV)/.installed-$(shell cksum < pyproject.toml | cut -d' ' -f1)
 NODE_DIR := tests/validators
 
-.PHONY: run test lint bench install browser validators clean
+.PHONY: run test lint bench install browser validators clean fuzz
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -45,6 +45,12 @@ lint: $(STAMP)
 
 test: lint browser validators
 	$(PY) -m pytest -q
+
+# The long fuzz run of every reader (FUZZ_COUNT inputs each; failing inputs saved in
+# fuzz-failures/); the normal suite runs a few thousand per reader (tests/fuzz/test_fuzz.py).
+FUZZ_COUNT ?= 100000
+fuzz: $(STAMP)
+	$(PY) -m tests.fuzz --count $(FUZZ_COUNT) --out fuzz-failures
 
 bench: $(STAMP)
 	$(PY) benchmarks/run_all.py

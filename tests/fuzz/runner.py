@@ -2,8 +2,9 @@
 
 Each input ends as: loaded (and every value finite, FK included), ``ParseError`` / other
 ``ManikinError``, or a failure: another exception, a non-finite value in what loaded, more than
-``slow`` seconds, or more than ``memory_mb`` of new memory (``MemoryError`` under an address-space
-limit). Failures are saved as reproducer files with a ``.txt`` note next to them.
+``slow`` seconds of CPU time (CPU, not wall clock: the machine is shared), or more than
+``memory_mb`` of new memory (``MemoryError`` under an address-space limit). Failures are saved
+as reproducer files with a ``.txt`` note next to them.
 """
 
 from __future__ import annotations
@@ -105,7 +106,7 @@ class Report:
                 f"{self.other_manikin_errors:5d}  other exceptions "
                 f"{sum(1 for f in self.failures if f[0] == 'exception'):4d}  non-finite "
                 f"{sum(1 for f in self.failures if f[0] == 'non-finite'):3d}  over 2 s "
-                f"{self.slow:3d}  over memory {self.memory:3d}  slowest {self.slowest:.2f} s  "
+                f"{self.slow:3d}  over memory {self.memory:3d}  slowest {self.slowest:.2f} s CPU  "
                 f"({self.seconds:.0f} s)")
 
 
@@ -134,7 +135,7 @@ def run(reader: str, count: int, seed: int = 0, *, small: bool = True, out: Path
     ext = EXTENSIONS[reader]
     if memory_mb is not None:
         _address_space_limit(memory_mb)
-    old = signal.signal(signal.SIGALRM, _alarm)
+    old = signal.signal(signal.SIGPROF, _alarm)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(dir="/dev/shm" if Path("/dev/shm").is_dir() else None) as tmp:
         folder = Path(tmp)
@@ -146,8 +147,8 @@ def run(reader: str, count: int, seed: int = 0, *, small: bool = True, out: Path
                 path.write_bytes(data)
                 rep.tried += 1
                 kind, detail = None, ""
-                t0 = time.perf_counter()
-                signal.setitimer(signal.ITIMER_REAL, hard_timeout)
+                t0 = time.process_time()
+                signal.setitimer(signal.ITIMER_PROF, hard_timeout)
                 try:
                     obj = read(reader, path)
                     bad = non_finite(obj)
@@ -160,7 +161,7 @@ def run(reader: str, count: int, seed: int = 0, *, small: bool = True, out: Path
                 except ManikinError:
                     rep.other_manikin_errors += 1
                 except _Timeout:
-                    kind, detail = "slow", f"over {hard_timeout} s (stopped)"
+                    kind, detail = "slow", f"over {hard_timeout} s CPU (stopped)"
                 except MemoryError:
                     kind, detail = "memory", f"MemoryError (over {memory_mb} MB)"
                     rep.memory += 1
@@ -172,11 +173,11 @@ def run(reader: str, count: int, seed: int = 0, *, small: bool = True, out: Path
                     detail = (f"{type(exc).__name__}: {str(exc)[:200]} at "
                               f"{Path(tb.filename).name}:{tb.lineno}")
                 finally:
-                    signal.setitimer(signal.ITIMER_REAL, 0)
-                took = time.perf_counter() - t0
+                    signal.setitimer(signal.ITIMER_PROF, 0)
+                took = time.process_time() - t0
                 rep.slowest = max(rep.slowest, took)
                 if took > slow and kind is None:
-                    kind, detail = "slow", f"{took:.2f} s"
+                    kind, detail = "slow", f"{took:.2f} s CPU"
                 if kind == "slow":
                     rep.slow += 1
                 if kind is not None:
@@ -193,6 +194,6 @@ def run(reader: str, count: int, seed: int = 0, *, small: bool = True, out: Path
                     if on_failure is not None:
                         on_failure(rep, kind, detail, saved)
         finally:
-            signal.signal(signal.SIGALRM, old)
+            signal.signal(signal.SIGPROF, old)
     rep.seconds = time.perf_counter() - start
     return rep
