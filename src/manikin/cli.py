@@ -19,6 +19,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="manikin", description="Human body kinematics: inspect, convert, pose and animate."
     )
     parser.add_argument("--version", action="version", version=f"manikin {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="print the traceback of an unexpected error (anywhere on the line)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         try:
@@ -32,23 +34,42 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 2
+    """Run one command. Usage errors (bad arguments) exit 2 with argparse's message; any other
+    failure prints one line ``manikin <command>: error: ...`` and exits 1 (``--debug``, given
+    anywhere on the line, prints the traceback instead)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
+    command = next((a for a in argv if a in COMMANDS), None)
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        command = args.command
         return int(args.func(args) or 0)
     except BrokenPipeError:  # `manikin positions ... | head`: the reader left, not an error
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except (ManikinError, OSError) as exc:  # a user's mistake: one clear line, no traceback
-        print(f"manikin {args.command}: error: {exc}", file=sys.stderr)
-        return 1
     except KeyboardInterrupt:
         return 130
+    except SystemExit:
+        raise
+    except Exception as exc:  # noqa: BLE001 - the last line of defence: one line, no traceback
+        if debug:
+            import traceback
+
+            traceback.print_exc()
+        expected = isinstance(exc, (ManikinError, OSError))  # a user's mistake
+        what = str(exc) if expected else f"{type(exc).__name__}: {exc}"
+        if not expected and not debug:
+            what += " (an unexpected failure: rerun with --debug for the traceback)"
+        prefix = f"manikin {command}" if command else "manikin"
+        print(f"{prefix}: error: {' '.join(what.split())}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -11,32 +11,9 @@ the exit code is 1.
 
 from __future__ import annotations
 
-import math
 import sys
 
-
-def _positive(text: str) -> float:
-    import argparse
-
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (v > 0 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return v
-
-
-def _count(text: str) -> int:
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected 0 or more, got {text!r}")
-    return v
+from . import _args
 
 
 def add_parser(subparsers) -> None:
@@ -47,7 +24,7 @@ def add_parser(subparsers) -> None:
                    help="positions, convert, fit or stats")
     p.add_argument("inputs", nargs="+", metavar="INPUTS", help="files, folders or globs")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--workers", type=_count, default=None, metavar="N",
+    p.add_argument("--workers", type=_args.count, default=None, metavar="N",
                    help="local worker processes (default: the machine's cores; 0: no Dask)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on this Dask cluster, e.g. tcp://10.0.0.5:8786")
@@ -57,12 +34,12 @@ def add_parser(subparsers) -> None:
     p.add_argument("--map", default=None, metavar="FILE",
                    help="fit/stats: joint-name map, a JSON file or a preset (cmu, cmu-max, "
                         "lafan1, mixamo); default: the preset matching most joints")
-    p.add_argument("--scale", type=_positive, default=None,
+    p.add_argument("--scale", type=_args.scale, default=None,
                    help="fit: metres per file unit; convert: multiply lengths by it "
                         "(default for fit: estimated from the figure's size)")
     p.add_argument("--up", choices=("Y", "Z", "y", "z"), default=None,
                    help="up axis of the input (default Y)")
-    p.add_argument("--stature", type=_positive, default=None,
+    p.add_argument("--stature", type=_args.positive, default=None,
                    help="fit: stature of the humanoid in metres (default: the capture's)")
     p.add_argument("--targets", choices=("positions", "directions"), default=None,
                    help="fit: aim each joint at the captured position (default) or at the "

@@ -9,20 +9,9 @@ figure is turned −90° about X (a rotation of the root, never an axis swap) to
 
 from __future__ import annotations
 
-import math
 import sys
 
-
-def _positive(text: str) -> float:
-    import argparse
-
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (v > 0 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return v
+from . import _args
 
 
 def add_parser(subparsers) -> None:
@@ -31,8 +20,10 @@ def add_parser(subparsers) -> None:
         description=__doc__.split("\n\n", 1)[1] if __doc__ else None)
     p.add_argument("input", metavar="IN", help="input file or model name")
     p.add_argument("output", metavar="OUT", help="output file (.bvh .x3d .x3dv .wrl .gltf .glb)")
-    p.add_argument("--scale", type=_positive, default=None, help="multiply every length by S")
-    p.add_argument("--fps", type=_positive, default=None, help="resample at F frames per second")
+    p.add_argument("--scale", type=_args.scale, default=None,
+                   help="multiply every length by S (1e-6 to 1e6)")
+    p.add_argument("--fps", type=_args.fps, default=None,
+                   help="resample at F frames per second (up to 10000)")
     p.add_argument("--up", choices=("Y", "Z", "y", "z"), default="Y",
                    help="up axis of the input (default Y); Z-up input is turned to Y-up")
     p.add_argument("--interpolation", choices=("LINEAR", "CUBICSPLINE", "STEP"), default=None,
@@ -49,6 +40,10 @@ def run(args) -> int:
 
     out = Path(args.output)
     src = Path(args.input)
+    if not args.input.strip():
+        raise ManikinError("IN: empty file name")
+    if out.is_dir():
+        raise ManikinError(f"{out}: is a folder; give a file name such as {out / 'clip.bvh'}")
     if not src.exists() and (src.suffix or "/" in args.input):  # a bare word may be a model
         raise ManikinError(f"{args.input}: no such file")
     if out.suffix.lower() not in WRITE_FORMATS:

@@ -27,6 +27,8 @@ def load_source(source: str):
     """``(kind, skeleton, motion_or_None)`` for a file path or a built-in model name."""
     from ..motion import Motion
 
+    if not source.strip():
+        raise ManikinError("empty file or model name")
     p = Path(source)
     suffix = p.suffix.lower()
     if p.is_dir():

@@ -6,6 +6,8 @@ import argparse
 import sys
 import time
 
+from . import _args
+
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
@@ -17,7 +19,8 @@ def add_parser(subparsers) -> None:
                    help="figures to load (.bvh, .x3d, .x3dv, .wrl, .gltf, .glb, .urdf)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to bind (default 127.0.0.1; any other address needs a token)")
-    p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: any free port)")
+    p.add_argument("--port", type=_args.port, default=8080,
+                   help="port 0-65535 (default 8080; 0: any free port)")
     p.add_argument("--project", metavar="DIR",
                    help="project folder: loaded at start if it holds a scene, saved on request "
                         "and autosaved")
@@ -29,9 +32,21 @@ def add_parser(subparsers) -> None:
 
 def build_studio(args: argparse.Namespace):
     """The ``Studio`` (not started) and the notes to print, from parsed arguments."""
+    from pathlib import Path
+
+    from ..errors import ManikinError
     from ..studio.app import Studio, default_family, load_file_figure
     from ..studio.persistence import SCENE_FILE
 
+    if args.project is not None:
+        if not str(args.project).strip():
+            raise ManikinError("--project: empty folder name")
+        if Path(args.project).exists() and not Path(args.project).is_dir():
+            raise ManikinError(f"--project {args.project}: is a file, not a folder")
+    for path in args.files:  # every file checked before the server is built
+        if not Path(path).is_file():
+            raise ManikinError(f"{path}: " + ("is a folder, not a file" if Path(path).is_dir()
+                                              else "no such file"))
     studio = Studio(host=args.host, port=args.port, token=args.token, project=args.project)
     notes = []
     has_project = args.project is not None and (

@@ -645,6 +645,10 @@ def _run(args) -> int:
     if args.targets is not None and args.targets < 1:
         print("manikin study: error: --targets must be at least 1", file=sys.stderr)
         return 2
+    if args.out.exists() and not args.out.is_dir():
+        print(f"manikin study: error: --out {args.out}: is a file, not a folder",
+              file=sys.stderr)
+        return 1
     path = study_ik(args.out, args.quick, args.targets, verbose=not args.quiet)
     print(path)
     return 0
