@@ -10,14 +10,15 @@ import numpy as np
 
 from ..errors import ParseError
 
-#: frames x joints a reader may sample from keys (H-Anim cycleInterval, glTF key span): 10 M is
-#: about 1.5 hours of a 60-joint figure at 30 fps, ~0.6 GB of float64 rotations + translations
-MAX_SAMPLES = 10_000_000
-#: items of one glTF accessor, and bytes of one glTF buffer
-MAX_ITEMS = 50_000_000
+#: frames x joints a reader may *sample* from keys (H-Anim cycleInterval, glTF key span, BVH
+#: frames without channels): 4 M is 37 minutes of a 60-joint figure at 30 fps, ~220 MB of
+#: float64 rotations and translations
+MAX_SAMPLES = 4_000_000
+#: values (items x components) of one glTF accessor (160 MB as float64), bytes of one buffer
+MAX_ITEMS = 20_000_000
 MAX_BUFFER_BYTES = 512 * 2**20
-#: what a gzip'd file may expand to (bytes)
-MAX_INFLATED_BYTES = 256 * 2**20
+#: what a gzip'd file may expand to (bytes): as much as an upload may be
+MAX_INFLATED_BYTES = 64 * 2**20
 #: nested nodes in X3D / VRML / URDF, nested values in JSON
 MAX_DEPTH = 200
 
