@@ -1,4 +1,5 @@
-"""``manikin studio [FILE ...] [--host H] [--port P] [--project DIR] [--token T]``."""
+"""``manikin studio [FILE ...] [--host H] [--port P] [--project DIR] [--token T | --no-token]
+[--allow-origin ORIGIN ...]``."""
 
 from __future__ import annotations
 
@@ -16,12 +17,19 @@ def add_parser(subparsers) -> None:
     p.add_argument("files", nargs="*", metavar="FILE",
                    help="figures to load (.bvh, .x3d, .x3dv, .wrl, .gltf, .glb, .urdf)")
     p.add_argument("--host", default="127.0.0.1",
-                   help="address to bind (default 127.0.0.1; any other address needs a token)")
+                   help="address to bind (default 127.0.0.1; 0.0.0.0: every interface)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: any free port)")
     p.add_argument("--project", metavar="DIR",
                    help="project folder: loaded at start if it holds a scene, saved on request "
                         "and autosaved")
-    p.add_argument("--token", help="access token for a non-local --host (default: generated)")
+    p.add_argument("--token", help="access token every browser must present (default: a "
+                                   "random one, printed in the URL)")
+    p.add_argument("--no-token", action="store_true",
+                   help="serve without a token (loopback --host only): any program of any "
+                        "user of this machine can then drive the studio")
+    p.add_argument("--allow-origin", action="append", default=[], metavar="ORIGIN",
+                   help="also let pages from ORIGIN (https://host[:port], or *) open the "
+                        "studio's websocket, e.g. a reverse proxy's public address; repeatable")
     p.add_argument("--no-family", action="store_true",
                    help="start without the default adult, child and dog")
     p.set_defaults(func=run)
@@ -32,7 +40,9 @@ def build_studio(args: argparse.Namespace):
     from ..studio.app import Studio, default_family, load_file_figure
     from ..studio.persistence import SCENE_FILE
 
-    studio = Studio(host=args.host, port=args.port, token=args.token, project=args.project)
+    studio = Studio(host=args.host, port=args.port, token=args.token,
+                    open_access=args.no_token, allow_origins=args.allow_origin,
+                    project=args.project)
     notes = []
     has_project = args.project is not None and (
         __import__("pathlib").Path(args.project) / SCENE_FILE).exists()
@@ -62,7 +72,10 @@ def run(args: argparse.Namespace) -> int:
     for note in notes:
         print(f"manikin studio: {note}")
     studio.start()
-    print(f"manikin studio: {len(studio.state)} figures; open {studio.url}", flush=True)
+    urls = studio.urls
+    print(f"manikin studio: {len(studio.state)} figures; open {urls[0]}", flush=True)
+    for url in urls[1:]:
+        print(f"manikin studio: from other machines: {url}", flush=True)
     if studio.token is not None:
         print(f"manikin studio: access token {studio.token} (browsers without it are refused)",
               flush=True)

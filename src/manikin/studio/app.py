@@ -1,9 +1,12 @@
 """The studio server: a viser server around one ``StudioState``, its lifecycle, and the scene.
 
-``Studio(...).start()`` binds (``127.0.0.1`` unless told otherwise; any other address needs a
-token and is served through ``gate.TokenGate``), draws every figure, gives each browser its own
-panel and gizmo, pushes pose changes to every browser from one render thread (coalesced, at most
-``max_rate`` updates per second), and, with a project folder, loads it and autosaves it.
+``Studio(...).start()`` binds one port (``127.0.0.1`` unless told otherwise) whose every request
+passes ``gate.RequestGuard`` (token, ``Origin``, ``Host``; a token is generated unless
+``open_access`` on a loopback bind), draws every figure, gives each browser its own panel and
+gizmo, pushes pose changes to every browser from one render thread (coalesced, at most
+``max_rate`` updates per second), and, with a project folder, loads it and journals every edit
+(``persistence``). viser's share tunnel is switched off and uploads are bounded
+(``exchange.UploadGuard``).
 """
 
 from __future__ import annotations
@@ -16,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ManikinError
-from .gate import TokenGate, is_local_host, new_token
+from .gate import RequestGuard, guarded_viser_server, interface_addresses, is_local_host, \
+    is_wildcard_host, new_token
 from .state import StudioState
 
 #: quaternion standing a +Z-up figure (URDF) up in manikin's +Y-up world: -90° about X
@@ -119,16 +123,15 @@ def load_file_figure(state: StudioState, path, x: float, *, name: str | None = N
     return fig, note
 
 
-def _quiet_server(viser, host: str, port: int, verbose: bool):
-    """A ``ViserServer`` without its start-up banner (it names viser's own port, which behind
-    the token gate is not the one to open); the studio prints its URL itself."""
-    import contextlib
-    import io
+def disable_share_tunnel(server) -> None:
+    """Remove viser's handlers by which any connected client can make the server open a public
+    share URL (a tunnel through an outside service) and broadcast it to every client."""
+    from viser import _messages
 
-    if verbose:
-        return viser.ViserServer(host=host, port=port, verbose=True)
-    with contextlib.redirect_stdout(io.StringIO()):
-        return viser.ViserServer(host=host, port=port, verbose=False)
+    ws = server._websock_server
+    for cls in (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect):
+        if cls in ws._incoming_handlers:
+            ws.unregister_handler(cls)
 
 
 # ---- the server ---------------------------------------------------------------------------
@@ -136,20 +139,33 @@ class Studio:
     """The ``manikin studio`` server. Use ``start()`` / ``stop()`` or ``with Studio(...)``.
 
     host/port: where browsers connect (``port=0``: any free port; read ``.port``).
-    token: required for any non-loopback host (generated when ``None``); with a loopback host a
-        token is optional and, when given, enforced the same way.
-    project: folder to load from (if it holds a scene) and to save/autosave to.
+    token: the access token every request must carry (generated when ``None``, for any host);
+        ``open_access=True`` serves without one, allowed on a loopback host only.
+    allow_origins: page origins besides the studio's own allowed to open its websocket.
+    project: folder to load from (if it holds a scene) and to journal every edit into.
     """
 
     def __init__(self, state: StudioState | None = None, *, host: str = "127.0.0.1",
-                 port: int = 8080, token: str | None = None, project=None,
-                 autosave_interval: float = 2.0, max_rate: float = 60.0, verbose: bool = False):
+                 port: int = 8080, token: str | None = None, open_access: bool = False,
+                 allow_origins=(), project=None, autosave_interval: float = 1.0,
+                 max_rate: float = 60.0, upload_stall: float | None = None,
+                 verbose: bool = False):
         if token is not None and not str(token).strip():
             raise StudioConfigError("--token: the token must not be empty")
-        if not is_local_host(host) and token is None:
+        if open_access:
+            if token is not None:
+                raise StudioConfigError("--no-token and --token exclude each other")
+            if not is_local_host(host):
+                raise StudioConfigError(f"--no-token: only for a loopback --host (127.0.0.1), "
+                                        f"not {host!r}")
+        elif token is None:
             token = new_token()
         if token is not None and len(token) < 8:
             raise StudioConfigError("--token: use at least 8 characters")
+        try:
+            self.guard = RequestGuard(token, allow_origins=allow_origins)
+        except ValueError as exc:
+            raise StudioConfigError(str(exc)) from None
         self.state = state if state is not None else StudioState()
         self.host = host
         self.requested_port = int(port)
@@ -157,11 +173,13 @@ class Studio:
         self.project = Path(project) if project is not None else None
         self.autosave_interval = autosave_interval
         self.max_rate = float(max_rate)
+        self.upload_stall = upload_stall
         self.verbose = verbose
         self.server = None
-        self.gate: TokenGate | None = None
+        self.gate = self.guard  # requests refused: ``studio.gate.refused``
         self.autosaver = None
         self.sessions: dict[int, object] = {}
+        self.uploads: dict[int, object] = {}
         self.views: dict[str, object] = {}
         self.push_count = 0  # render passes pushed to the browsers (for tests/benchmarks)
         self._dirty: set[str] = set()
@@ -175,37 +193,40 @@ class Studio:
     # ---- lifecycle ----------------------------------------------------------------------
     @property
     def port(self) -> int:
-        if self.gate is not None:
-            return self.gate.port
         return self.server.get_port()
 
-    @property
-    def url(self) -> str:
-        host = self.host if self.host not in ("0.0.0.0", "::", "") else "127.0.0.1"
+    def _url(self, host: str) -> str:
         if ":" in host:
             host = f"[{host}]"
         url = f"http://{host}:{self.port}/"
         return url + (f"?token={self.token}" if self.token else "")
 
-    def start(self) -> Studio:
-        import viser
+    @property
+    def url(self) -> str:
+        """The URL to open on this machine (with the token)."""
+        return self._url("127.0.0.1" if is_wildcard_host(self.host) else self.host)
 
+    @property
+    def urls(self) -> list[str]:
+        """Every URL that reaches the studio: on a ``0.0.0.0`` bind, this machine's interface
+        addresses (for other machines) after the loopback one."""
+        if not is_wildcard_host(self.host):
+            return [self.url]
+        return [self.url] + [self._url(a) for a in interface_addresses()]
+
+    def auth_headers(self) -> dict[str, str]:
+        """Headers a script's HTTP or websocket client sends to pass the gate."""
+        return {"Authorization": f"token {self.token}"} if self.token else {}
+
+    def start(self) -> Studio:
         if self.project is not None:
             from .persistence import load_project
 
             self.project.mkdir(parents=True, exist_ok=True)
             load_project(self.state, self.project)
-        if self.token is not None:
-            self.server = _quiet_server(viser, "127.0.0.1", 0, self.verbose)
-            self.gate = TokenGate(self.host, self.requested_port, self.server.get_port(),
-                                  self.token)
-            try:
-                self.gate.start()
-            except BaseException:
-                self.server.stop()
-                raise
-        else:
-            self.server = _quiet_server(viser, self.host, self.requested_port, self.verbose)
+        self.server = guarded_viser_server(self.host, self.requested_port, self.guard,
+                                           verbose=self.verbose)
+        disable_share_tunnel(self.server)
         server = self.server
         server.gui.configure_theme(control_width="large", show_logo=False,
                                    show_share_button=False)
@@ -243,8 +264,6 @@ class Studio:
         for t in (self._render_thread, self._play_thread):
             if t is not None:
                 t.join(timeout=5)
-        if self.gate is not None:
-            self.gate.stop()
         if self.server is not None:
             self.server.stop()
 
@@ -273,8 +292,22 @@ class Studio:
                                 project=str(self.project) if self.project else None,
                                 workdir=self.project)
         self.sessions[client.client_id] = session
+        self._guard_uploads(client, session)
+
+    def _guard_uploads(self, client, session) -> None:
+        from .exchange import UploadGuard
+
+        def refused(why: str) -> None:
+            md = getattr(session, "exchange_md", None)
+            if md is not None:
+                md.content = f"**Import refused:** {why}"
+            session.notify("Import refused", why, error=True)
+
+        kw = {} if self.upload_stall is None else {"stall": self.upload_stall}
+        self.uploads[client.client_id] = UploadGuard(client.gui, on_refused=refused, **kw)
 
     def _on_disconnect(self, client) -> None:
+        self.uploads.pop(client.client_id, None)
         session = self.sessions.pop(client.client_id, None)
         if session is not None:
             session.close()
@@ -318,6 +351,8 @@ class Studio:
             self._wake.wait(timeout=0.5)
             if self._stopping.is_set():
                 break
+            for guard in list(self.uploads.values()):
+                guard.sweep()
             wait = min_dt - (time.perf_counter() - last)
             if wait > 0:
                 time.sleep(wait)  # coalesce a burst of edits into one push
