@@ -39,7 +39,7 @@ def test_studio_starts_prints_url_and_autosaves_on_stop(tmp_path):
     project = tmp_path / "p"
     proc, url, lines = start("--port", "0", "--project", str(project))
     try:
-        assert url.startswith("http://127.0.0.1:") and "token" not in url
+        assert url.startswith("http://127.0.0.1:") and "?token=" in url  # clickable, with it
         with urllib.request.urlopen(url, timeout=20) as r:
             assert r.status == 200 and b"<html" in r.read().lower()
     finally:

@@ -197,10 +197,13 @@ def test_local_hosts():
     assert not is_local_host("example.org")
 
 
-def test_public_bind_always_has_a_token():
+def test_every_bind_has_a_token_unless_a_local_one_opts_out():
     assert Studio(host="0.0.0.0").token  # generated
     assert Studio(host="0.0.0.0", token="given-token-1").token == "given-token-1"
-    assert Studio(host="127.0.0.1").token is None
+    assert Studio(host="127.0.0.1").token  # like Jupyter: local binds too
+    assert Studio(host="127.0.0.1", open_access=True).token is None
+    with pytest.raises(StudioConfigError, match="loopback"):
+        Studio(host="0.0.0.0", open_access=True)
     with pytest.raises(StudioConfigError, match="must not be empty"):
         Studio(host="0.0.0.0", token="")
     with pytest.raises(StudioConfigError, match="at least 8"):

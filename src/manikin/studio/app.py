@@ -147,7 +147,7 @@ class Studio:
 
     def __init__(self, state: StudioState | None = None, *, host: str = "127.0.0.1",
                  port: int = 8080, token: str | None = None, open_access: bool = False,
-                 allow_origins=(), project=None, autosave_interval: float = 1.0,
+                 allow_origins=(), project=None, autosave_interval: float = 0.5,
                  max_rate: float = 60.0, upload_stall: float | None = None,
                  verbose: bool = False):
         if token is not None and not str(token).strip():
@@ -219,11 +219,12 @@ class Studio:
         return {"Authorization": f"token {self.token}"} if self.token else {}
 
     def start(self) -> Studio:
+        clip_paths: dict = {}
         if self.project is not None:
             from .persistence import load_project
 
             self.project.mkdir(parents=True, exist_ok=True)
-            load_project(self.state, self.project)
+            load_project(self.state, self.project, clip_paths)
         self.server = guarded_viser_server(self.host, self.requested_port, self.guard,
                                            verbose=self.verbose)
         disable_share_tunnel(self.server)
@@ -249,7 +250,8 @@ class Studio:
         if self.project is not None:
             from .persistence import Autosaver
 
-            self.autosaver = Autosaver(self.state, self.project, self.autosave_interval)
+            self.autosaver = Autosaver(self.state, self.project, self.autosave_interval,
+                                       clip_paths=clip_paths)
             from .persistence import SCENE_FILE
 
             if not (self.project / SCENE_FILE).exists():

@@ -1,24 +1,42 @@
-"""Project folders: the scene saved as ``scene.json`` (figures, skeletons, poses) and each clip as
-``clips/<figure>.npz``, every file written atomically (a temporary file in the same folder, then
-``os.replace``), so a killed server leaves the previous save or the new one, never half a file.
+"""Project folders: a snapshot (``scene.json`` + ``clips/*.npz``) and an append-only edit journal
+(``journal.jsonl``) beside it, so that a server killed at any moment (``kill -9``) loses at most
+the last second of edits and never leaves a project that does not load.
+
+- Every edit reaches the journal within ``Autosaver.interval`` (0.5 s) of being made: the
+  autosave thread appends one line per figure that changed since the last write, holding only
+  what changed (the pose; the keys added and removed; the timeline's settings...), then
+  ``fsync``s. Its cost grows with the edit, not with the project.
+- A line is ``<crc32 hex> <json>``: a line cut short by a kill (the only damage an append can
+  suffer) fails its check and is dropped with what came after it.
+- Now and then (when the journal has grown past the snapshot's size or 1 MB, on Save and on
+  stop) the whole scene is written as a new snapshot and the journal restarts. Snapshot and
+  journal carry a generation number; a journal of another generation than its snapshot (a kill
+  between the two writes) is left unread. Every file is written atomically (a temporary file in
+  the same folder, then ``os.replace``), so a kill leaves the previous snapshot or the new one.
+- Loading reads the snapshot and replays the journal over it. A folder from before the journal
+  (``scene.json`` alone) loads as before and gains a journal on its first edit.
 
 The JSON is self-contained (each skeleton is stored joint by joint) and exact: floats are
-written with ``repr`` precision, so loading gives back bit-identical poses.
+written with ``repr`` precision, so loading gives back bit-identical poses. Avatar claims are
+saved by user name (``StudioState.restore_claim``).
 
 Layout::
 
-    DIR/scene.json          {"format": "manikin-studio", "version": 1, "figures": [...],
-                             "poses": [...]}  (each figure with its "timeline" of keys)
-    DIR/clips/<id>.npz      rotations, root_positions, [translations], frame_time
+    DIR/scene.json          {"format": "manikin-studio", "version": 1, "generation": g,
+                             "figures": [...], "poses": [...], "claims": {figure: user}}
+    DIR/journal.jsonl       header {"journal": g}, then one record a line (``apply_record``)
+    DIR/clips/<id>-<n>.npz  rotations, root_positions, [translations], frame_time
 """
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import tempfile
 import threading
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +49,7 @@ from .state import _ID, StudioState
 FORMAT = "manikin-studio"
 VERSION = 1
 SCENE_FILE = "scene.json"
+JOURNAL_FILE = "journal.jsonl"
 
 
 # ---- atomic writes ------------------------------------------------------------------------
@@ -95,79 +114,105 @@ def skeleton_from_dict(d: dict) -> Skeleton:
 
 
 # ---- the scene ----------------------------------------------------------------------------
-def scene_to_dict(state: StudioState) -> tuple[dict, dict[str, Motion]]:
-    """The JSON document of a scene, and the clips to store beside it (by figure id)."""
-    figures, clips = [], {}
-    with state.lock:
-        for fig in state.figures():
-            p = fig.pose
-            d = {
-                "id": fig.id, "name": fig.name, "color": list(fig.color),
-                "placement": fig.placement.tolist(), "display_scale": fig.display_scale,
-                "display_rotation": fig.display_rotation.tolist(),
-                "source": fig.source, "skeleton": skeleton_to_dict(fig.skeleton),
-                "pose": {"rotations": p.rotations.tolist(),
-                         "root_position": p.root_position.tolist(),
-                         "translations": None if p.translations is None
-                         else p.translations.tolist()},
-                "angles": fig.angles.tolist(), "frame": fig.frame,
-                "clip": None,
-                "timeline": {"interpolation": fig.interpolation, "loop": fig.loop,
-                             "time": fig.time, "duration": fig.duration,
-                             "keys": [{"time": k.time, "rotations": k.rotations.tolist(),
-                                       "root_position": k.root_position.tolist()}
-                                      for k in fig.keys]},
-            }
-            if fig.clip is not None:
-                d["clip"] = f"clips/{fig.id}.npz"
-                clips[fig.id] = fig.clip
-            figures.append(d)
-        poses = []
-        for name in state.pose_names():
-            e = state.named_pose(name)
-            poses.append({"name": name, "joints": list(e["joints"]),
-                          "rotations": e["rotations"].tolist(),
-                          "root_position": e["root_position"].tolist()})
-    return {"format": FORMAT, "version": VERSION, "figures": figures, "poses": poses}, clips
+def _key_dict(k) -> dict:
+    return {"time": k.time, "rotations": k.rotations.tolist(),
+            "root_position": k.root_position.tolist()}
 
 
-def save_project(state: StudioState, folder, written_clips: dict | None = None) -> Path:
-    """Save the scene into ``folder`` (created if needed); returns the scene file's path.
+def _pose_fields(fig) -> dict:
+    p = fig.pose
+    return {"pose": {"rotations": p.rotations.tolist(), "root_position": p.root_position.tolist(),
+                     "translations": None if p.translations is None
+                     else p.translations.tolist()},
+            "angles": fig.angles.tolist(), "frame": fig.frame}
 
-    ``written_clips`` (figure id -> clip object) skips clips already written by an earlier save
-    into the same folder; it is updated in place.
-    """
-    folder = Path(folder)
-    doc, clips = scene_to_dict(state)
-    for fid, clip in clips.items():
-        path = folder / "clips" / f"{fid}.npz"
-        if written_clips is not None and written_clips.get(fid) is clip and path.exists():
+
+def _meta_fields(fig) -> dict:
+    return {"name": fig.name, "color": list(fig.color), "placement": fig.placement.tolist(),
+            "display_scale": fig.display_scale,
+            "display_rotation": fig.display_rotation.tolist(), "source": fig.source}
+
+
+def _timeline_fields(fig) -> dict:
+    return {"interpolation": fig.interpolation, "loop": fig.loop, "time": fig.time,
+            "duration": fig.duration}
+
+
+def figure_to_dict(fig, clip_path: str | None) -> dict:
+    """One figure as the JSON object stored in ``scene.json`` (and in a journal ``add``)."""
+    d = {"id": fig.id, **_meta_fields(fig), "skeleton": skeleton_to_dict(fig.skeleton),
+         **_pose_fields(fig), "clip": clip_path,
+         "timeline": {**_timeline_fields(fig), "keys": [_key_dict(k) for k in fig.keys]}}
+    return d
+
+
+def _library(state: StudioState) -> list[dict]:
+    out = []
+    for name in state.pose_names():
+        e = state.named_pose(name)
+        out.append({"name": name, "joints": list(e["joints"]),
+                    "rotations": e["rotations"].tolist(),
+                    "root_position": e["root_position"].tolist()})
+    return out
+
+
+def _clip_bytes(clip) -> bytes:
+    arrays = {"rotations": clip.rotations, "root_positions": clip.root_positions,
+              "frame_time": np.array(clip.frame_time)}
+    if clip.translations is not None:
+        arrays["translations"] = clip.translations
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def new_clip_path(figure_id: str) -> str:
+    """A fresh file name for a clip: never one an older snapshot or journal line may name."""
+    import secrets
+
+    return f"clips/{figure_id}-{secrets.token_hex(4)}.npz"
+
+
+def store_clips(state: StudioState, folder: Path, known: dict) -> None:
+    """Write every figure's clip not yet in ``folder`` (caller holds ``state.lock``);
+    ``known``: figure id -> (clip, relative path), updated."""
+    for fig in state.figures():
+        if fig.clip is None:
             continue
-        arrays = {"rotations": clip.rotations, "root_positions": clip.root_positions,
-                  "frame_time": np.array(clip.frame_time)}
-        if clip.translations is not None:
-            arrays["translations"] = clip.translations
-        import io
+        entry = known.get(fig.id)
+        if entry is None or entry[0] is not fig.clip or not (folder / entry[1]).exists():
+            rel = new_clip_path(fig.id)
+            atomic_write_bytes(folder / rel, _clip_bytes(fig.clip))
+            known[fig.id] = (fig.clip, rel)
 
-        buf = io.BytesIO()
-        np.savez(buf, **arrays)
-        atomic_write_bytes(path, buf.getvalue())
-        if written_clips is not None:
-            written_clips[fid] = clip
+
+def scene_to_dict(state: StudioState, clip_paths: dict) -> dict:
+    """The JSON document of a scene (caller holds ``state.lock``); ``clip_paths``: figure id ->
+    (clip, relative path) of the stored clips."""
+    figures = [figure_to_dict(f, clip_paths[f.id][1] if f.clip is not None else None)
+               for f in state.figures()]
+    return {"format": FORMAT, "version": VERSION, "figures": figures, "poses": _library(state),
+            "claims": state.claims()}
+
+
+def save_project(state: StudioState, folder, written_clips: dict | None = None,
+                 generation: int = 0) -> Path:
+    """Save the scene into ``folder`` as a snapshot (created if needed); returns the scene
+    file's path. ``written_clips`` (figure id -> (clip, relative path)) skips clips already in
+    the folder; it is updated in place. ``generation``: the journal that goes with it."""
+    folder = Path(folder)
+    known = written_clips if written_clips is not None else {}
+    with state.lock:
+        store_clips(state, folder, known)
+        doc = scene_to_dict(state, known)
+    doc["generation"] = int(generation)
     scene = folder / SCENE_FILE
     atomic_write_bytes(scene, (json.dumps(doc, indent=1) + "\n").encode())
     return scene
 
 
-def load_project(state: StudioState, folder) -> bool:
-    """Replace the scene with the one saved in ``folder``; ``False`` if there is none yet.
-
-    A malformed file raises ``ParseError`` naming it, and leaves ``state`` unchanged.
-    """
-    folder = Path(folder)
-    scene = folder / SCENE_FILE
-    if not scene.exists():
-        return False
+def read_scene(scene: Path) -> dict:
+    """The snapshot document, checked for format and version."""
     text = scene.read_text(encoding="utf-8")
     try:
         doc = json.loads(text)
@@ -179,7 +224,25 @@ def load_project(state: StudioState, folder) -> bool:
     if doc.get("version") != VERSION:
         raise ParseError(f"unsupported project version {doc.get('version')!r} "
                          f"(this manikin reads version {VERSION})", str(scene))
-    specs = []
+    return doc
+
+
+def load_project(state: StudioState, folder, clip_paths: dict | None = None) -> bool:
+    """Replace the scene with the one saved in ``folder`` (snapshot + journal); ``False`` if
+    there is none yet. ``clip_paths`` (if given) receives figure id -> (clip, relative path).
+
+    A malformed snapshot raises ``ParseError`` naming it, and leaves ``state`` unchanged; a
+    journal's torn last line is left out (``read_journal``).
+    """
+    folder = Path(folder)
+    scene = folder / SCENE_FILE
+    if not scene.exists():
+        return False
+    doc = read_scene(scene)
+    journal = read_journal(folder / JOURNAL_FILE, int(doc.get("generation", 0)))
+    if journal.records:
+        replay(doc, journal.records, folder / JOURNAL_FILE)
+    specs, rels = [], {}
     for i, d in enumerate(doc.get("figures", [])):
         where = f"figure {i} ({d.get('id', '?') if isinstance(d, dict) else '?'})"
         try:
@@ -196,6 +259,7 @@ def load_project(state: StudioState, folder) -> bool:
                         None if tr is None else np.array(tr, dtype=np.float64))
             clip = None
             if d.get("clip"):
+                rels[fid] = d["clip"]
                 rel = Path(d["clip"])
                 if rel.is_absolute() or ".." in rel.parts:
                     raise ValueError(f"clip path {d['clip']!r} leaves the project folder")
@@ -224,11 +288,20 @@ def load_project(state: StudioState, folder) -> bool:
         except Exception as exc:
             what = f"missing field {exc}" if isinstance(exc, KeyError) else str(exc)
             raise ParseError(f"pose library entry {i}: {what}", str(scene)) from None
+    claims = doc.get("claims") or {}
+    if not isinstance(claims, dict) or not all(
+            isinstance(k, str) and isinstance(v, str) for k, v in claims.items()):
+        raise ParseError("claims: expected {figure id: user name}", str(scene))
     state.clear()
     for spec in specs:
-        state.add_figure(**spec)
+        fig = state.add_figure(**spec)
+        if clip_paths is not None and fig.clip is not None:
+            clip_paths[fig.id] = (fig.clip, rels[fig.id])
     for name, joints, rot, root in poses:
         state.add_named_pose(name, joints, rot, root)
+    for fid, user in claims.items():
+        if fid in {s["figure_id"] for s in specs}:
+            state.restore_claim(fid, user)
     return True
 
 
@@ -251,36 +324,299 @@ def _timeline(t: dict, n_joints: int) -> dict:
             "duration": float(t.get("duration", 2.0))}
 
 
-class Autosaver:
-    """Saves the project at most every ``interval`` seconds while the scene changes, and once
-    more on ``stop()``. Listens to the state; the writes happen on its own thread."""
+# ---- the journal ----------------------------------------------------------------------------
+def encode_line(obj: dict) -> bytes:
+    """One journal line: ``<crc32 of the JSON, 8 hex digits> <JSON>\\n``."""
+    body = json.dumps(obj, separators=(",", ":")).encode()
+    return b"%08x " % zlib.crc32(body) + body + b"\n"
 
-    def __init__(self, state: StudioState, folder, interval: float = 2.0):
+
+class Journal:
+    """What ``read_journal`` found: the records, the byte offset after the last good line, and
+    whether the file belongs to the snapshot's generation."""
+
+    def __init__(self, records: list, good_bytes: int, current: bool, dropped: int):
+        self.records, self.good_bytes = records, good_bytes
+        self.current, self.dropped = current, dropped
+
+
+def read_journal(path: Path, generation: int) -> Journal:
+    """The records of ``path`` if its header names ``generation``; reading stops at the first
+    line that fails its checksum (a write cut short by a kill: it and anything after it is
+    left out, ``dropped`` counts those lines)."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        return Journal([], 0, False, 0)
+    records, offset, dropped, header = [], 0, 0, None
+    lines = data.split(b"\n")
+    for n, line in enumerate(lines[:-1]):  # the part after the last newline is incomplete
+        crc, _, body = line.partition(b" ")
+        try:
+            ok = len(crc) == 8 and int(crc, 16) == zlib.crc32(body)
+            obj = json.loads(body) if ok else None
+        except ValueError:
+            ok, obj = False, None
+        if not ok or not isinstance(obj, dict):
+            dropped = len(lines) - 1 - n
+            break
+        if header is None:
+            header = obj
+            if header.get("journal") != generation:
+                return Journal([], 0, False, 0)
+        else:
+            records.append(obj)
+        offset += len(line) + 1
+    if lines[-1]:
+        dropped += 1
+    return Journal(records, offset, header is not None, dropped)
+
+
+def replay(doc: dict, records: list, path: Path) -> None:
+    """Apply journal records to a snapshot document, in place."""
+    figs = {d["id"]: d for d in doc.get("figures", []) if isinstance(d, dict) and "id" in d}
+    for n, rec in enumerate(records):
+        try:
+            apply_record(figs, doc, rec)
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise ParseError(f"journal record {n + 1} ({rec.get('op')!r}): cannot apply "
+                             f"({exc!r})", str(path), n + 2) from None
+    doc["figures"] = list(figs.values())
+
+
+def apply_record(figs: dict, doc: dict, rec: dict) -> None:
+    """One record: ``add`` (a whole figure), ``set`` (some fields of one), ``remove``,
+    ``order`` (the figures' order), ``poses`` (the pose library), ``claims``."""
+    op = rec["op"]
+    if op == "add":
+        figs[rec["figure"]["id"]] = rec["figure"]
+    elif op == "remove":
+        figs.pop(rec["id"], None)
+    elif op == "order":
+        ordered = {fid: figs[fid] for fid in rec["ids"] if fid in figs}
+        ordered.update(figs)
+        figs.clear()
+        figs.update(ordered)
+    elif op == "set":
+        d = figs[rec["id"]]
+        for key in ("name", "color", "placement", "display_scale", "display_rotation", "source",
+                    "pose", "angles", "frame"):
+            if key in rec:
+                d[key] = rec[key]
+        t = d.setdefault("timeline", {})
+        t.update(rec.get("timeline", {}))
+        if "keys_del" in rec or "keys_add" in rec:
+            gone = set(rec.get("keys_del", ()))
+            t["keys"] = [k for k in t.get("keys", []) if k["time"] not in gone]
+            t["keys"] += rec.get("keys_add", [])
+    elif op == "poses":
+        doc["poses"] = rec["poses"]
+    elif op == "claims":
+        doc["claims"] = rec["claims"]
+    else:
+        raise ValueError(f"unknown record {op!r}")
+
+
+def figure_record(old, new, clip_path: str | None) -> dict | None:
+    """The journal record that turns figure ``old`` (``None``: not there) into ``new``; only
+    what changed (identity of the immutable parts, equality of the small ones)."""
+    if old is None or old.skeleton is not new.skeleton or old.clip is not new.clip:
+        return {"op": "add", "figure": figure_to_dict(new, clip_path)}
+    rec: dict = {}
+    meta = _meta_fields(new)
+    if meta != _meta_fields(old):
+        rec.update(meta)
+    if old.pose is not new.pose or old.angles is not new.angles or old.frame != new.frame:
+        rec.update(_pose_fields(new))
+    timeline = _timeline_fields(new)
+    if timeline != _timeline_fields(old):
+        rec["timeline"] = timeline
+    if old.keys is not new.keys:
+        before, after = {id(k) for k in old.keys}, {id(k) for k in new.keys}
+        gone = [k.time for k in old.keys if id(k) not in after]
+        added = [_key_dict(k) for k in new.keys if id(k) not in before]
+        if gone:
+            rec["keys_del"] = gone
+        if added:
+            rec["keys_add"] = added
+    if not rec:
+        return None
+    return {"op": "set", "id": new.id, **rec}
+
+
+def _fsync_folder(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+class Autosaver:
+    """Journals every edit within ``interval`` seconds (append + ``fsync``) and writes a new
+    snapshot now and then; listens to the state, writes on its own thread.
+
+    ``clip_paths``: figure id -> (clip, relative path) of the clips already in the folder
+    (``load_project`` fills it). ``save_now()`` writes a snapshot at once; ``stop()`` journals
+    the last edits and writes a final snapshot.
+    """
+
+    def __init__(self, state: StudioState, folder, interval: float = 0.5,
+                 clip_paths: dict | None = None, compact_bytes: int = 2**20):
         self.state = state
         self.folder = Path(folder)
         self.interval = float(interval)
+        self.compact_bytes = int(compact_bytes)
         self._dirty = threading.Event()
         self._stop = threading.Event()
-        self._saved_version = state.version
         self.last_error: Exception | None = None
-        self.saves = 0
-        self._clips: dict = {}
+        self.saves = 0  # snapshots written
+        self.flushes = 0  # journal writes
+        self.journal_bytes = 0
+        self.snapshot_bytes = 0
+        self._clips: dict = dict(clip_paths or {})
         self._write_lock = threading.Lock()
+        self._journal = None
+        self._generation = 0
+        self._saved_version = -1
+        self._figures: dict = {}
+        self._poses: dict = {}
+        self._claims: dict = {}
+        self._open_existing()
         state.add_listener(self._on_change)
         self._thread = threading.Thread(target=self._run, name="manikin-autosave", daemon=True)
         self._thread.start()
 
+    # ---- files -----------------------------------------------------------------------------
+    def _baseline(self) -> None:  # caller holds the state's lock
+        self._figures = {f.id: f for f in self.state.figures()}
+        self._poses = {n: self.state.named_pose(n) for n in self.state.pose_names()}
+        self._claims = self.state.claims()
+        self._saved_version = self.state.version
+
+    def _open_existing(self) -> None:
+        """Continue the folder's journal if it goes with its snapshot (the state was loaded
+        from both); otherwise the first write is a snapshot."""
+        scene = self.folder / SCENE_FILE
+        with self.state.lock:
+            self._baseline()
+        if not scene.exists():
+            self._saved_version = -1  # nothing on disk yet: snapshot at once
+            return
+        try:
+            self._generation = int(read_scene(scene).get("generation", 0))
+        except (ParseError, ValueError, TypeError):
+            self._saved_version = -1
+            return
+        self.snapshot_bytes = scene.stat().st_size
+        path = self.folder / JOURNAL_FILE
+        journal = read_journal(path, self._generation)
+        if not journal.current:
+            self._start_journal()
+            return
+        f = open(path, "r+b")
+        f.truncate(journal.good_bytes)  # a torn last line goes before anything is appended
+        f.seek(journal.good_bytes)
+        self._journal = f
+        self.journal_bytes = journal.good_bytes
+
+    def _start_journal(self) -> None:
+        header = encode_line({"journal": self._generation})
+        path = self.folder / JOURNAL_FILE
+        atomic_write_bytes(path, header)
+        if self._journal is not None:
+            self._journal.close()
+        self._journal = open(path, "ab")
+        self.journal_bytes = len(header)
+
     def _on_change(self, changed: set[str]) -> None:
-        if changed:
-            self._dirty.set()
+        self._dirty.set()
+
+    # ---- writing ---------------------------------------------------------------------------
+    def _records(self) -> list[dict]:
+        """The records since the last write (caller holds the state's lock); moves the
+        baseline to the current state."""
+        st = self.state
+        records = []
+        now = {f.id: f for f in st.figures()}
+        for fid in self._figures:
+            if fid not in now:
+                records.append({"op": "remove", "id": fid})
+        store_clips(st, self.folder, self._clips)
+        for fid, fig in now.items():
+            rec = figure_record(self._figures.get(fid), fig,
+                                self._clips[fid][1] if fig.clip is not None else None)
+            if rec is not None:
+                records.append(rec)
+        kept = [fid for fid in self._figures if fid in now]
+        expected = kept + [fid for fid in now if fid not in self._figures]
+        if expected != list(now):
+            records.append({"op": "order", "ids": list(now)})
+        poses = {n: st.named_pose(n) for n in st.pose_names()}
+        if poses.keys() != self._poses.keys() or any(poses[n] is not self._poses[n]
+                                                    for n in poses):
+            records.append({"op": "poses", "poses": _library(st)})
+        claims = st.claims()
+        if claims != self._claims:
+            records.append({"op": "claims", "claims": claims})
+        self._figures, self._poses, self._claims = now, poses, claims
+        self._saved_version = st.version
+        return records
+
+    def flush(self) -> int:
+        """Journal what changed since the last write; returns the bytes appended."""
+        with self._write_lock:
+            if self._journal is None:
+                self._snapshot()
+                return 0
+            with self.state.lock:
+                if self.state.version == self._saved_version:
+                    return 0
+                records = self._records()
+            if not records:
+                return 0
+            data = b"".join(encode_line(r) for r in records)
+            self._journal.write(data)
+            self._journal.flush()
+            os.fsync(self._journal.fileno())
+            self.journal_bytes += len(data)
+            self.flushes += 1
+            if self.journal_bytes > max(self.compact_bytes, self.snapshot_bytes):
+                self._snapshot()
+            return len(data)
+
+    def _snapshot(self) -> Path:  # caller holds the write lock
+        with self.state.lock:
+            store_clips(self.state, self.folder, self._clips)
+            doc = scene_to_dict(self.state, self._clips)
+            self._baseline()
+        doc["generation"] = self._generation + 1
+        data = (json.dumps(doc, indent=1) + "\n").encode()
+        scene = self.folder / SCENE_FILE
+        atomic_write_bytes(scene, data)
+        self._generation += 1
+        self._start_journal()
+        _fsync_folder(self.folder)
+        self.snapshot_bytes = len(data)
+        self.saves += 1
+        keep = {f["clip"] for f in doc["figures"] if f.get("clip")}
+        for path in (self.folder / "clips").glob("*.npz"):
+            if f"clips/{path.name}" not in keep:
+                try:
+                    path.unlink()
+                except OSError:
+                    pass
+        return scene
 
     def save_now(self) -> Path:
+        """Write a snapshot now (the Save button); returns the scene file's path."""
         with self._write_lock:
-            version = self.state.version
-            path = save_project(self.state, self.folder, self._clips)
-            self._saved_version = version
-        self.saves += 1
-        return path
+            return self._snapshot()
 
     def _run(self) -> None:
         while not self._stop.is_set():
@@ -289,18 +625,21 @@ class Autosaver:
                 break
             if not self._dirty.is_set():
                 continue
-            time.sleep(self.interval)  # gather a burst of edits into one write
+            self._stop.wait(self.interval)  # gather a burst of edits into one write
             self._dirty.clear()
-            if self.state.version != self._saved_version:
-                try:
-                    self.save_now()
-                    self.last_error = None
-                except OSError as exc:  # reported in the UI by the app
-                    self.last_error = exc
+            try:
+                self.flush()
+                self.last_error = None
+            except OSError as exc:  # reported in the UI by the app
+                self.last_error = exc
 
     def stop(self) -> None:
         self._stop.set()
         self._dirty.set()
         self._thread.join(timeout=5)
-        if self.state.version != self._saved_version:
-            self.save_now()
+        with self._write_lock:
+            if self.state.version != self._saved_version or self._journal is None:
+                self._snapshot()
+            if self._journal is not None:
+                self._journal.close()
+                self._journal = None

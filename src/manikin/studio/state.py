@@ -219,7 +219,7 @@ class StudioState:
         with self.lock:
             self.figure(figure_id)
             claim = self._claims.get(figure_id)
-            if claim is not None and claim[0] != client_id:
+            if claim is not None and claim[0] != client_id and claim != (-1, str(user)):
                 raise StudioError(f"figure {figure_id!r} is already {claim[1]}'s avatar")
             self._claims[figure_id] = (int(client_id), str(user))
             self.version += 1
@@ -236,6 +236,18 @@ class StudioState:
             del self._claims[figure_id]
             self.version += 1
         self._notify({figure_id})
+
+    def claims(self) -> dict[str, str]:
+        """``{figure id: user name}`` of every avatar claim (what a project saves)."""
+        with self.lock:
+            return {fid: c[1] for fid, c in self._claims.items()}
+
+    def restore_claim(self, figure_id: str, user: str) -> None:
+        """A saved claim (a project being loaded): held by no client until one that uses the
+        same name claims the figure again; meanwhile nobody else can move it."""
+        with self.lock:
+            self.figure(figure_id)
+            self._claims[figure_id] = (-1, str(user))
 
     def owner(self, figure_id: str) -> tuple[int, str] | None:
         """``(client id, user name)`` of the figure's avatar claim, or ``None``."""
