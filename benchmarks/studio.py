@@ -32,7 +32,8 @@ def clients_held(studio, state, n_clients: int = 8, seconds: float = 4.0) -> dic
     counts = [[0, 0] for _ in range(n_clients)]
 
     def client(n):
-        with connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+        with connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
+                     additional_headers=studio.auth_headers()) as ws:
             while not stop.is_set():
                 try:
                     m = ws.recv(timeout=0.2)
@@ -81,7 +82,8 @@ def edit_latency(studio, state, n: int = 40) -> tuple[float, float]:
 
     url = f"ws://127.0.0.1:{studio.port}/"
     out = []
-    with connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None) as ws:
+    with connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
+                 additional_headers=studio.auth_headers()) as ws:
         time.sleep(1.0)
         for i in range(n + 5):
             while True:  # drain

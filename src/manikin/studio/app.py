@@ -19,8 +19,14 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ManikinError
-from .gate import RequestGuard, guarded_viser_server, interface_addresses, is_local_host, \
-    is_wildcard_host, new_token
+from .gate import (
+    RequestGuard,
+    guarded_viser_server,
+    interface_addresses,
+    is_local_host,
+    is_wildcard_host,
+    new_token,
+)
 from .state import StudioState
 
 #: quaternion standing a +Z-up figure (URDF) up in manikin's +Y-up world: -90° about X
@@ -195,24 +201,26 @@ class Studio:
     def port(self) -> int:
         return self.server.get_port()
 
-    def _url(self, host: str) -> str:
-        if ":" in host:
-            host = f"[{host}]"
-        url = f"http://{host}:{self.port}/"
-        return url + (f"?token={self.token}" if self.token else "")
+    def public_urls(self, port: int) -> list[str]:
+        """Every URL that reaches the studio on ``port``, with the token: the one for this
+        machine first, then (on a ``0.0.0.0`` bind) one per interface address, for others."""
+        def url(host: str) -> str:
+            if ":" in host:
+                host = f"[{host}]"
+            return f"http://{host}:{port}/" + (f"?token={self.token}" if self.token else "")
+
+        if not is_wildcard_host(self.host):
+            return [url(self.host)]
+        return [url("127.0.0.1")] + [url(a) for a in interface_addresses()]
 
     @property
     def url(self) -> str:
         """The URL to open on this machine (with the token)."""
-        return self._url("127.0.0.1" if is_wildcard_host(self.host) else self.host)
+        return self.public_urls(self.port)[0]
 
     @property
     def urls(self) -> list[str]:
-        """Every URL that reaches the studio: on a ``0.0.0.0`` bind, this machine's interface
-        addresses (for other machines) after the loopback one."""
-        if not is_wildcard_host(self.host):
-            return [self.url]
-        return [self.url] + [self._url(a) for a in interface_addresses()]
+        return self.public_urls(self.port)
 
     def auth_headers(self) -> dict[str, str]:
         """Headers a script's HTTP or websocket client sends to pass the gate."""

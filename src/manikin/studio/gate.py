@@ -175,10 +175,14 @@ class RequestGuard:
 
     def refusal(self, request) -> tuple[str | None, bool]:
         """``(why it is refused or None, token came in the query string)``."""
-        host = request.headers.get("Host")
+        hosts = request.headers.get_all("Host")
+        host = hosts[0] if len(hosts) == 1 else None
         if not self.host_ok(host):
-            return f"Host {host!r} is not a name of this server", False
-        origin = request.headers.get("Origin")
+            return f"Host {', '.join(hosts) or None!r} is not a name of this server", False
+        origins = request.headers.get_all("Origin")
+        if len(origins) > 1:
+            return "more than one Origin header", False
+        origin = origins[0] if origins else None
         if not self.origin_ok(origin, host):
             return (f"Origin {origin!r} is not this studio's page (start the studio with "
                     f"--allow-origin to allow it)"), False
@@ -195,7 +199,10 @@ class RequestGuard:
         from websockets.http11 import Response
 
         def process_request(connection, request):
-            why, in_query = self.refusal(request)
+            try:
+                why, in_query = self.refusal(request)
+            except Exception as exc:  # a request too odd to judge is refused, not a 500
+                why, in_query = f"malformed request ({type(exc).__name__})", False
             if why is not None:
                 with self._lock:
                     self.refused += 1

@@ -35,7 +35,6 @@ import json
 import os
 import tempfile
 import threading
-import time
 import zlib
 from pathlib import Path
 
