@@ -153,7 +153,7 @@ class Studio:
 
     def __init__(self, state: StudioState | None = None, *, host: str = "127.0.0.1",
                  port: int = 8080, token: str | None = None, open_access: bool = False,
-                 allow_origins=(), project=None, autosave_interval: float = 0.5,
+                 allow_origins=(), project=None, autosave_interval: float = 0.3,
                  max_rate: float = 60.0, upload_stall: float | None = None,
                  verbose: bool = False):
         if token is not None and not str(token).strip():

@@ -2,7 +2,7 @@
 (``journal.jsonl``) beside it, so that a server killed at any moment (``kill -9``) loses at most
 the last second of edits and never leaves a project that does not load.
 
-- Every edit reaches the journal within ``Autosaver.interval`` (0.5 s) of being made: the
+- Every edit reaches the journal within ``Autosaver.interval`` (0.3 s) of being made: the
   autosave thread appends one line per figure that changed since the last write, holding only
   what changed (the pose; the keys added and removed; the timeline's settings...), then
   ``fsync``s. Its cost grows with the edit, not with the project.
@@ -465,7 +465,7 @@ class Autosaver:
     the last edits and writes a final snapshot.
     """
 
-    def __init__(self, state: StudioState, folder, interval: float = 0.5,
+    def __init__(self, state: StudioState, folder, interval: float = 0.3,
                  clip_paths: dict | None = None, compact_bytes: int = 2**20):
         self.state = state
         self.folder = Path(folder)
