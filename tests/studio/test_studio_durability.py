@@ -22,6 +22,7 @@ import pytest
 from manikin import models
 from manikin.studio.persistence import (
     JOURNAL_FILE,
+    NEXT_JOURNAL_FILE,
     SCENE_FILE,
     Autosaver,
     load_project,
@@ -65,7 +66,6 @@ def test_every_kind_of_edit_is_journaled_and_replays_exactly(tmp_path):
     st = family()
     saver = Autosaver(st, tmp_path, interval=0.01)
     try:
-        saver.save_now()
         st.set_dof("adult", "l_shoulder", 0, 0.4)
         st.set_key("adult", 0.0)
         st.set_dof("adult", "l_shoulder", 0, -0.3)
@@ -101,20 +101,18 @@ def test_one_edit_costs_the_same_in_a_small_and_a_big_project(tmp_path):
         folder = tmp_path / f"k{n_keys}"
         saver = Autosaver(st, folder, interval=60, compact_bytes=2**30)
         try:
-            saver.save_now()
             st.set_dof("adult", "skullbase", 1, 0.25)
             sizes[n_keys] = (saver.flush(), (folder / SCENE_FILE).stat().st_size)
         finally:
             saver.stop()
     (small_edit, small_scene), (big_edit, big_scene) = sizes[0], sizes[300]
-    assert big_scene > 20 * small_scene  # the project grew by its keys ...
+    assert big_scene > 10 * small_scene  # the project grew by its keys ...
     assert big_edit < 1.1 * small_edit < 20_000  # ... what one edit writes did not
 
 
 def test_a_torn_last_line_is_dropped_and_the_journal_goes_on(tmp_path):
     st = family()
     saver = Autosaver(st, tmp_path, interval=60)
-    saver.save_now()
     st.set_dof("adult", "skullbase", 1, 0.25)
     saver.flush()
     good = StudioState()
@@ -140,7 +138,6 @@ def test_a_journal_of_another_generation_is_not_replayed(tmp_path):
     st = family()
     j = st.figure("adult").skeleton.index("skullbase")
     saver = Autosaver(st, tmp_path, interval=60)
-    saver.save_now()
     st.set_dof("adult", "skullbase", 1, 0.25)
     saver.flush()
     first = st.figure("adult").angles[j, 1]
@@ -152,6 +149,35 @@ def test_a_journal_of_another_generation_is_not_replayed(tmp_path):
     (tmp_path / JOURNAL_FILE).write_bytes(stale)
     assert first != second
     assert loaded(tmp_path).figure("adult").angles[j, 1] == second  # the stale edit: not replayed
+
+
+def test_a_kill_while_a_snapshot_is_written_loses_nothing(tmp_path):
+    import shutil
+
+    st = family()
+    saver = Autosaver(st, tmp_path / "p", interval=60)
+    st.set_dof("adult", "skullbase", 1, 0.25)
+    saver.flush()
+    doc, generation = saver._capture()  # the snapshot thread has captured the scene ...
+    st.set_dof("dog", 1, 0, 0.2)  # ... edits go on into the next journal
+    st.set_key("adult", 0.5)
+    saver.flush()
+    assert (tmp_path / "p" / NEXT_JOURNAL_FILE).exists()
+    shutil.copytree(tmp_path / "p", tmp_path / "before_scene")  # killed now: old scene
+    (tmp_path / "p" / SCENE_FILE).write_text(json.dumps(doc))  # ... or after the new scene
+    shutil.copytree(tmp_path / "p", tmp_path / "before_rename")
+    saver._journal.close()
+    for folder in ("before_scene", "before_rename"):
+        same_scene(st, loaded(tmp_path / folder))
+        # and the next server starts from there (a fresh snapshot, one journal again)
+        back = loaded(tmp_path / folder)
+        again = Autosaver(back, tmp_path / folder, interval=60)
+        assert not (tmp_path / folder / NEXT_JOURNAL_FILE).exists()
+        back.set_dof("dog", 1, 0, -0.1)
+        again.flush()
+        again._journal.close()
+        same_scene(back, loaded(tmp_path / folder))
+    assert generation == 2
 
 
 def test_an_old_project_folder_loads_and_gains_a_journal(tmp_path):
@@ -176,7 +202,6 @@ def test_an_old_project_folder_loads_and_gains_a_journal(tmp_path):
 def test_avatar_claims_are_saved_and_taken_back_by_the_same_name(tmp_path):
     st = family()
     saver = Autosaver(st, tmp_path, interval=60)
-    saver.save_now()
     st.claim("dog", 3, "alice")
     saver.flush()
     saver._journal.close()

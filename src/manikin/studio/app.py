@@ -259,11 +259,7 @@ class Studio:
             from .persistence import Autosaver
 
             self.autosaver = Autosaver(self.state, self.project, self.autosave_interval,
-                                       clip_paths=clip_paths)
-            from .persistence import SCENE_FILE
-
-            if not (self.project / SCENE_FILE).exists():
-                self.autosaver.save_now()  # a new project folder holds its scene at once
+                                       clip_paths=clip_paths)  # a new folder: snapshot now
         return self
 
     def stop(self) -> None:

@@ -49,6 +49,8 @@ FORMAT = "manikin-studio"
 VERSION = 1
 SCENE_FILE = "scene.json"
 JOURNAL_FILE = "journal.jsonl"
+#: the journal of a snapshot being written (renamed to ``JOURNAL_FILE`` once it is)
+NEXT_JOURNAL_FILE = "journal.next.jsonl"
 
 
 # ---- atomic writes ------------------------------------------------------------------------
@@ -238,9 +240,12 @@ def load_project(state: StudioState, folder, clip_paths: dict | None = None) -> 
     if not scene.exists():
         return False
     doc = read_scene(scene)
-    journal = read_journal(folder / JOURNAL_FILE, int(doc.get("generation", 0)))
-    if journal.records:
-        replay(doc, journal.records, folder / JOURNAL_FILE)
+    expected = int(doc.get("generation", 0))
+    for path in (folder / JOURNAL_FILE, folder / NEXT_JOURNAL_FILE):  # in generation order
+        journal = read_journal(path, expected)
+        if journal.current:
+            replay(doc, journal.records, path)
+            expected += 1
     specs, rels = [], {}
     for i, d in enumerate(doc.get("figures", [])):
         where = f"figure {i} ({d.get('id', '?') if isinstance(d, dict) else '?'})"
@@ -458,11 +463,17 @@ def _fsync_folder(folder: Path) -> None:
 
 class Autosaver:
     """Journals every edit within ``interval`` seconds (append + ``fsync``) and writes a new
-    snapshot now and then; listens to the state, writes on its own thread.
+    snapshot now and then; listens to the state, writes on its own threads.
+
+    A snapshot does not hold the journal up: the scene is captured (under the state's lock) and
+    a new journal started at that instant (``NEXT_JOURNAL_FILE``, one generation on); edits go
+    on being journaled there while a second thread writes the snapshot, which then renames the
+    new journal into place. A kill at any point leaves a snapshot and the journal(s) that bring
+    it up to date (``load_project`` replays them in generation order).
 
     ``clip_paths``: figure id -> (clip, relative path) of the clips already in the folder
-    (``load_project`` fills it). ``save_now()`` writes a snapshot at once; ``stop()`` journals
-    the last edits and writes a final snapshot.
+    (``load_project`` fills it). ``save_now()`` writes a snapshot and waits for it; ``stop()``
+    journals the last edits and writes a final snapshot.
     """
 
     def __init__(self, state: StudioState, folder, interval: float = 0.3,
@@ -476,17 +487,21 @@ class Autosaver:
         self.last_error: Exception | None = None
         self.saves = 0  # snapshots written
         self.flushes = 0  # journal writes
-        self.journal_bytes = 0
+        self.journal_bytes = self._header_bytes = 0
         self.snapshot_bytes = 0
         self._clips: dict = dict(clip_paths or {})
-        self._write_lock = threading.Lock()
+        self._write_lock = threading.Lock()  # the journal file and the baseline
+        self._snapshot_lock = threading.Lock()  # one snapshot at a time
+        self._snapshotter: threading.Thread | None = None
         self._journal = None
         self._generation = 0
         self._saved_version = -1
         self._figures: dict = {}
         self._poses: dict = {}
         self._claims: dict = {}
-        self._open_existing()
+        self.folder.mkdir(parents=True, exist_ok=True)
+        if not self._continue_journal():
+            self.save_now()
         state.add_listener(self._on_change)
         self._thread = threading.Thread(target=self._run, name="manikin-autosave", daemon=True)
         self._thread.start()
@@ -498,45 +513,35 @@ class Autosaver:
         self._claims = self.state.claims()
         self._saved_version = self.state.version
 
-    def _open_existing(self) -> None:
-        """Continue the folder's journal if it goes with its snapshot (the state was loaded
-        from both); otherwise the first write is a snapshot."""
+    def _continue_journal(self) -> bool:
+        """Go on appending to the folder's journal if it is the one its snapshot names and no
+        snapshot was cut short (the state was loaded from both); ``False``: write a snapshot."""
         scene = self.folder / SCENE_FILE
-        with self.state.lock:
-            self._baseline()
-        if not scene.exists():
-            self._saved_version = -1  # nothing on disk yet: snapshot at once
-            return
+        if not scene.exists() or (self.folder / NEXT_JOURNAL_FILE).exists():
+            return False
         try:
             self._generation = int(read_scene(scene).get("generation", 0))
         except (ParseError, ValueError, TypeError):
-            self._saved_version = -1
-            return
-        self.snapshot_bytes = scene.stat().st_size
+            return False
         path = self.folder / JOURNAL_FILE
         journal = read_journal(path, self._generation)
         if not journal.current:
-            self._start_journal()
-            return
+            return False
+        with self.state.lock:
+            self._baseline()
         f = open(path, "r+b")
         f.truncate(journal.good_bytes)  # a torn last line goes before anything is appended
         f.seek(journal.good_bytes)
         self._journal = f
         self.journal_bytes = journal.good_bytes
-
-    def _start_journal(self) -> None:
-        header = encode_line({"journal": self._generation})
-        path = self.folder / JOURNAL_FILE
-        atomic_write_bytes(path, header)
-        if self._journal is not None:
-            self._journal.close()
-        self._journal = open(path, "ab")
-        self.journal_bytes = len(header)
+        self._header_bytes = 0 if journal.records else journal.good_bytes
+        self.snapshot_bytes = scene.stat().st_size
+        return True
 
     def _on_change(self, changed: set[str]) -> None:
         self._dirty.set()
 
-    # ---- writing ---------------------------------------------------------------------------
+    # ---- the journal -----------------------------------------------------------------------
     def _records(self) -> list[dict]:
         """The records since the last write (caller holds the state's lock); moves the
         baseline to the current state."""
@@ -567,55 +572,89 @@ class Autosaver:
         self._saved_version = st.version
         return records
 
-    def flush(self) -> int:
-        """Journal what changed since the last write; returns the bytes appended."""
-        with self._write_lock:
-            if self._journal is None:
-                self._snapshot()
-                return 0
-            with self.state.lock:
-                if self.state.version == self._saved_version:
-                    return 0
-                records = self._records()
-            if not records:
-                return 0
-            data = b"".join(encode_line(r) for r in records)
-            self._journal.write(data)
-            self._journal.flush()
-            os.fsync(self._journal.fileno())
-            self.journal_bytes += len(data)
-            self.flushes += 1
-            if self.journal_bytes > max(self.compact_bytes, self.snapshot_bytes):
-                self._snapshot()
-            return len(data)
-
-    def _snapshot(self) -> Path:  # caller holds the write lock
+    def _append(self) -> int:  # caller holds the write lock
         with self.state.lock:
-            store_clips(self.state, self.folder, self._clips)
-            doc = scene_to_dict(self.state, self._clips)
-            self._baseline()
-        doc["generation"] = self._generation + 1
-        data = (json.dumps(doc, indent=1) + "\n").encode()
-        scene = self.folder / SCENE_FILE
-        atomic_write_bytes(scene, data)
-        self._generation += 1
-        self._start_journal()
-        _fsync_folder(self.folder)
-        self.snapshot_bytes = len(data)
-        self.saves += 1
-        keep = {f["clip"] for f in doc["figures"] if f.get("clip")}
-        for path in (self.folder / "clips").glob("*.npz"):
-            if f"clips/{path.name}" not in keep:
-                try:
-                    path.unlink()
-                except OSError:
-                    pass
-        return scene
+            if self.state.version == self._saved_version:
+                return 0
+            records = self._records()
+        if not records:
+            return 0
+        data = b"".join(encode_line(r) for r in records)
+        self._journal.write(data)
+        self._journal.flush()
+        os.fsync(self._journal.fileno())
+        self.journal_bytes += len(data)
+        self.flushes += 1
+        return len(data)
+
+    def flush(self) -> int:
+        """Journal what changed since the last write; returns the bytes appended. Starts a
+        snapshot (on its own thread) once the journal outgrows ``compact_bytes`` and the
+        last snapshot."""
+        with self._write_lock:
+            n = self._append()
+            big = self.journal_bytes > max(self.compact_bytes, self.snapshot_bytes)
+        if big and self._snapshot_lock.acquire(blocking=False):
+            self._snapshotter = threading.Thread(target=self._snapshot, args=(True,),
+                                                 name="manikin-snapshot", daemon=True)
+            self._snapshotter.start()
+        return n
+
+    # ---- snapshots ---------------------------------------------------------------------------
+    def _capture(self) -> tuple[dict, int]:
+        """The scene at this instant, and a new journal from it on (one generation on)."""
+        with self._write_lock:
+            if self._journal is not None:
+                self._append()  # the old journal is complete up to the capture
+            with self.state.lock:
+                store_clips(self.state, self.folder, self._clips)
+                doc = scene_to_dict(self.state, self._clips)
+                self._baseline()
+                current = {f.id for f in self.state.figures()}
+            self._clips = {fid: v for fid, v in self._clips.items() if fid in current}
+            generation = self._generation + 1
+            doc["generation"] = generation
+            header = encode_line({"journal": generation})
+            atomic_write_bytes(self.folder / NEXT_JOURNAL_FILE, header)
+            if self._journal is not None:
+                self._journal.close()
+            self._journal = open(self.folder / NEXT_JOURNAL_FILE, "ab")
+            self._generation = generation
+            self.journal_bytes = self._header_bytes = len(header)
+        return doc, generation
+
+    def _snapshot(self, locked: bool = False) -> Path:
+        """Capture, write ``scene.json``, then put the new journal in the old one's place."""
+        if not locked:
+            self._snapshot_lock.acquire()
+        try:
+            doc, _generation = self._capture()
+            data = (json.dumps(doc, separators=(",", ":")) + "\n").encode()
+            scene = self.folder / SCENE_FILE
+            atomic_write_bytes(scene, data)
+            with self._write_lock:  # appends go on into the same (renamed) file
+                os.replace(self.folder / NEXT_JOURNAL_FILE, self.folder / JOURNAL_FILE)
+                _fsync_folder(self.folder)
+                keep = {rel for _clip, rel in self._clips.values()}
+            keep |= {f["clip"] for f in doc["figures"] if f.get("clip")}
+            for path in (self.folder / "clips").glob("*.npz"):
+                if f"clips/{path.name}" not in keep:
+                    try:
+                        path.unlink()
+                    except OSError:
+                        pass
+            self.snapshot_bytes = len(data)
+            self.saves += 1
+            return scene
+        except OSError as exc:
+            self.last_error = exc
+            raise
+        finally:
+            self._snapshot_lock.release()
 
     def save_now(self) -> Path:
-        """Write a snapshot now (the Save button); returns the scene file's path."""
-        with self._write_lock:
-            return self._snapshot()
+        """Write a snapshot now (the Save button) and wait for it; returns the scene file."""
+        return self._snapshot()
 
     def _run(self) -> None:
         while not self._stop.is_set():
@@ -637,8 +676,11 @@ class Autosaver:
         self._dirty.set()
         self._thread.join(timeout=5)
         with self._write_lock:
-            if self.state.version != self._saved_version or self._journal is None:
-                self._snapshot()
+            self._append()
+            changed = self.journal_bytes > self._header_bytes
+        if changed:
+            self._snapshot()  # waits for a snapshot under way, then writes the final one
+        with self._write_lock:
             if self._journal is not None:
                 self._journal.close()
                 self._journal = None
