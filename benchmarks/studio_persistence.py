@@ -130,6 +130,8 @@ def main() -> None:
         archive = subprocess.run(["git", "archive", args.before_rev, "src"], cwd=ROOT,
                                  capture_output=True, check=True).stdout
         subprocess.run(["tar", "-x", "-C", str(old_src.parent)], input=archive, check=True)
+        for src in (old_src, ROOT / "src"):  # compile (numba's cache) before timing
+            startup_seconds(src, Path(tempfile.mkdtemp()) / "warm")
     rows = [measure(n, before, after, None if args.no_startup else old_src) for n in SIZES]
     text = "\n".join([
         "## Studio persistence",

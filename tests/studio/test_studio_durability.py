@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import os
 import random
-import re
 import signal
 import subprocess
 import sys
@@ -218,6 +217,8 @@ def test_avatar_claims_are_saved_and_taken_back_by_the_same_name(tmp_path):
 
 # ---- kill -9 of a real server ----------------------------------------------------------------
 viser = pytest.importorskip("viser")
+sys.path.insert(0, os.path.dirname(__file__))
+from test_studio_cli import start  # noqa: E402
 
 
 def _decode(raw: bytes) -> list[dict]:
@@ -289,23 +290,9 @@ class PanelDriver:
 
 
 def start_studio(project: Path) -> tuple[subprocess.Popen, str]:
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([sys.executable, "-m", "manikin.cli", "studio", "--port", "0",
-                             "--project", str(project)], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, env=env)
-    lines = []
-    deadline = time.time() + 180
-    while time.time() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            break
-        lines.append(line)
-        m = re.search(r"open (http://\S+)", line)
-        if m:
-            threading.Thread(target=proc.stdout.read, daemon=True).start()  # keep draining
-            return proc, m.group(1)
-    proc.kill()
-    raise AssertionError("the studio did not start:\n" + "".join(lines))
+    proc, url, _lines = start("--port", "0", "--project", str(project))
+    threading.Thread(target=proc.stdout.read, daemon=True).start()  # keep its pipe drained
+    return proc, url
 
 
 def test_kill_9_during_edits_loses_at_most_one_second_and_never_corrupts(tmp_path):

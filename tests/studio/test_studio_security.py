@@ -6,9 +6,9 @@ opens, viser's share-tunnel request, and uploads that are too big, lie about the
 from __future__ import annotations
 
 import gzip
+import os
 import re
 import socket
-import subprocess
 import sys
 import threading
 import time
@@ -28,6 +28,9 @@ from websockets.sync.client import connect  # noqa: E402
 from manikin.studio.app import Studio  # noqa: E402
 from manikin.studio.gate import interface_addresses  # noqa: E402
 from manikin.studio.state import StudioState  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(__file__))
+from test_studio_cli import start  # noqa: E402
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 
@@ -173,16 +176,8 @@ def listening_ports(pid: int) -> set[int]:
 
 
 def test_no_port_of_the_studio_process_serves_without_the_token():
-    proc = subprocess.Popen([sys.executable, "-m", "manikin.cli", "studio", "--port", "0",
-                             "--no-family", "--token", "cli-token-0123456789"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc, url, _lines = start("--port", "0", "--no-family", "--token", "cli-token-0123456789")
     try:
-        url = None
-        deadline = time.time() + 120
-        while time.time() < deadline and url is None:
-            line = proc.stdout.readline()
-            m = re.search(r"open (http://\S+)", line)
-            url = m.group(1) if m else None
         assert url and url.endswith("?token=cli-token-0123456789")
         ports = listening_ports(proc.pid)
         assert ports, "the studio listens somewhere"
