@@ -240,7 +240,10 @@ def load_project(state: StudioState, folder, clip_paths: dict | None = None) -> 
     if not scene.exists():
         return False
     doc = read_scene(scene)
-    expected = int(doc.get("generation", 0))
+    expected = doc.get("generation", 0)
+    if not isinstance(expected, int) or isinstance(expected, bool) or expected < 0:
+        raise ParseError(f"generation: expected a whole number >= 0, got {expected!r}",
+                         str(scene))
     for path in (folder / JOURNAL_FILE, folder / NEXT_JOURNAL_FILE):  # in generation order
         journal = read_journal(path, expected)
         if journal.current:
