@@ -24,6 +24,7 @@ _EXPORTS = {
     "load_bvh": "io.bvh",
     "save_bvh": "io.bvh",
     "load_urdf": "io.urdf",
+    "load_mjcf": "io.mjcf",
     "solve_ik": "ik",
     "Target": "ik",
     "IKResult": "ik",

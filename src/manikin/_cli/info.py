@@ -1,7 +1,7 @@
 """``manikin info FILE_OR_MODEL [--json]``: joints, DOF, frames, frame time and height.
 
-``FILE_OR_MODEL`` is a motion or skeleton file (``.bvh``; ``.urdf``; H-Anim ``.x3d``/``.wrl`` when
-that reader is present) or the name of a built-in model (``humanoid``, ``humanoid-child``,
+``FILE_OR_MODEL`` is a motion or skeleton file (``.bvh``; ``.urdf``; MJCF ``.xml``; H-Anim
+``.x3d``/``.wrl``; glTF) or the name of a built-in model (``humanoid``, ``humanoid-child``,
 ``dog``, ... as ``manikin.models.load_model`` knows them).
 
 Height is the extent of the rest pose along the up axis (+Y, or the axis a reader records in
@@ -20,7 +20,7 @@ from ..errors import ManikinError
 
 #: file types read here (the other formats' readers are imported only when used)
 _FILE_SUFFIXES = (".bvh", ".x3d", ".x3dv", ".wrl", ".x3dz", ".x3dvz", ".wrz", ".gltf", ".glb",
-                  ".urdf")
+                  ".urdf", ".xml", ".mjcf")
 
 
 def load_source(source: str):
@@ -136,7 +136,8 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
         "info", help="joints, DOF, frames, frame time and height of a file or model",
         description="Print joints, DOF, frames, frame time and height of a motion / skeleton "
-                    "file (.bvh, .urdf, ...) or of a built-in model (humanoid, dog, ...).")
+                    "file (.bvh, .urdf, MJCF .xml, ...) or of a built-in model (humanoid, "
+                    "dog, ...).")
     p.add_argument("source", metavar="FILE_OR_MODEL", help="a file path or a model name")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)

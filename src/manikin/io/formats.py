@@ -29,7 +29,7 @@ from ..errors import ManikinError
 __all__ = ["load", "save", "convert", "to_motion", "scale_motion", "resample", "change_up",
            "READ_FORMATS", "WRITE_FORMATS"]
 
-READ_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".urdf")
+READ_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".urdf", ".xml", ".mjcf")
 WRITE_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb")
 
 
@@ -38,7 +38,7 @@ def _suffix(path) -> str:
 
 
 def load(path, **options):
-    """A ``Motion`` (or ``Skeleton`` for URDF and model names) from a file, by its extension.
+    """A ``Motion`` (or ``Skeleton`` for URDF, MJCF and model names) from a file, by its extension.
 
     ``options`` go to the format's reader (``fps``/``clip`` for H-Anim, ``animation``/``fps``
     for glTF, ``scale`` for BVH).
@@ -68,6 +68,10 @@ def load(path, **options):
         from .urdf import load_urdf
 
         return load_urdf(p, **options)
+    if ext in (".xml", ".mjcf"):
+        from .mjcf import load_mjcf
+
+        return load_mjcf(p, **options)
     raise ManikinError(f"{p}: unknown file type {ext!r}; readable: {', '.join(READ_FORMATS)} "
                        "or a model name (humanoid, dog)")
 
