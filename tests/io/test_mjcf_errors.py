@@ -95,7 +95,7 @@ def test_include_cycles_and_errors_in_included_files(tmp_path):
     (tmp_path / "b.xml").write_text('<mujoco>\n\n<include file="a.xml"/>\n</mujoco>')
     path = tmp_path / "m.xml"
     path.write_text(_model('<include file="a.xml"/>'))
-    with pytest.raises(ParseError, match=r"includes itself \(cycle through a.xml -> b.xml"
+    with pytest.raises(ParseError, match=r"includes itself \(cycle through m.xml -> a.xml -> b.xml"
                                          r" -> a.xml\)") as info:
         load_mjcf(path)
     assert (info.value.path, info.value.line) == (str(tmp_path / "b.xml"), 3)
