@@ -1,7 +1,9 @@
 """``manikin convert IN OUT [--scale S] [--fps F] [--up Y|Z]``: convert between motion formats.
 
 Formats by extension: ``.bvh``, ``.x3d`` (H-Anim X3D XML), ``.x3dv`` (ClassicVRML), ``.wrl``
-(VRML97 H-Anim 1.1 PROTOs), ``.gltf`` / ``.glb``; ``IN`` may also be a model name (``humanoid``,
+(VRML97 H-Anim 1.1 PROTOs), ``.gltf`` / ``.glb``, MJCF ``.xml`` (a MuJoCo model, with the
+clip as ``<keyframe>``s) and ``.npy`` (the clip as MuJoCo ``qpos`` rows of that model); ``IN``
+(any readable file: also ``.urdf`` and MJCF) may also be a model name (``humanoid``,
 ``dog``, ``humanoid:loa=1``), written as its rest pose. ``--up Z`` says the input is Z-up: the
 figure is turned −90° about X (a rotation of the root, never an axis swap) to +Y up.
 ``--scale`` multiplies every length (``0.01`` for centimetres to metres); ``--fps`` resamples.
@@ -27,10 +29,11 @@ def _positive(text: str) -> float:
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser(
-        "convert", help="convert between BVH, H-Anim X3D/X3DV/WRL and glTF",
+        "convert", help="convert between BVH, H-Anim X3D/X3DV/WRL, glTF and MJCF",
         description=__doc__.split("\n\n", 1)[1] if __doc__ else None)
     p.add_argument("input", metavar="IN", help="input file or model name")
-    p.add_argument("output", metavar="OUT", help="output file (.bvh .x3d .x3dv .wrl .gltf .glb)")
+    p.add_argument("output", metavar="OUT",
+                   help="output file (.bvh .x3d .x3dv .wrl .gltf .glb .xml .npy)")
     p.add_argument("--scale", type=_positive, default=None, help="multiply every length by S")
     p.add_argument("--fps", type=_positive, default=None, help="resample at F frames per second")
     p.add_argument("--up", choices=("Y", "Z", "y", "z"), default="Y",
@@ -56,6 +59,9 @@ def run(args) -> int:
                            f" writable: {', '.join(WRITE_FORMATS)}")
     if not out.parent.is_dir():
         raise ManikinError(f"{out}: the folder {out.parent} does not exist")
+    if src.exists() and out.exists() and src.samefile(out):  # also through links, ./, ../
+        raise ManikinError(f"{out}: the output is the input file {args.input}; write to "
+                           f"another file (nothing was written)")
     save_options = {}
     if args.interpolation is not None:
         if out.suffix.lower() not in (".gltf", ".glb"):

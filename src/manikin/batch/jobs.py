@@ -29,11 +29,11 @@ import json
 import math
 import os
 import time
-import uuid
 from pathlib import Path
 
 import numpy as np
 
+from .._files import atomic_save, atomic_write_bytes, atomic_write_text
 from ..errors import ManikinError
 
 JOBS = ("positions", "convert", "fit", "stats")
@@ -57,44 +57,6 @@ STATS_COLUMNS = ("clip", "joint", "axis", "frames", "min_deg", "max_deg", "range
 
 
 # ------------------------------------------------------------------------------ writing
-def _tmp_path(path: Path) -> Path:
-    # same folder (os.replace stays on one file system), same extension (format by suffix)
-    return path.with_name(f".{path.stem}.{uuid.uuid4().hex[:12]}.part{path.suffix}")
-
-
-def atomic_write_bytes(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically: readers see the old file or the whole new one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _tmp_path(path)
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def atomic_write_text(path, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-def atomic_save(path, writer) -> None:
-    """Call ``writer(tmp_path)`` for a temporary path next to ``path``, then rename it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _tmp_path(path)
-    try:
-        writer(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def _fmt(value) -> str:
     if isinstance(value, (float, np.floating)):
         v = float(value)

@@ -677,13 +677,6 @@ def save_bvh(motion: Motion | Skeleton, path: str | os.PathLike,
     Joints read from BVH keep their channels and order (``motion.metadata["bvh_channels"]``);
     others get ``order`` (default ``"ZXY"``) unless their ``axes`` name a 3-letter order.
     """
-    text = format_bvh(motion, order)
-    p = Path(path)
-    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        os.replace(tmp, p)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    from .._files import atomic_write_text
+
+    atomic_write_text(path, format_bvh(motion, order))

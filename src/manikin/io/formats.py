@@ -30,7 +30,7 @@ __all__ = ["load", "save", "convert", "to_motion", "scale_motion", "resample", "
            "READ_FORMATS", "WRITE_FORMATS"]
 
 READ_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".urdf", ".xml", ".mjcf")
-WRITE_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb")
+WRITE_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".xml", ".mjcf", ".npy")
 
 
 def _suffix(path) -> str:
@@ -78,7 +78,11 @@ def load(path, **options):
 
 def save(motion, path, **options) -> None:
     """Write a ``Motion`` (or a ``Skeleton``, or an ``animation.Clip``: kept as keys in H-Anim
-    and glTF, baked at 30 fps for BVH) to ``path`` in the format of its extension."""
+    and glTF, baked at 30 fps for BVH and MJCF) to ``path`` in the format of its extension.
+    MJCF gets the figure as a MuJoCo model and a motion's frames as ``<keyframe>`` keys;
+    ``.npy`` the frames as MuJoCo ``qpos`` rows of that model."""
+    from ..skeleton import Skeleton
+
     p = Path(path)
     ext = _suffix(p)
     if ext == ".bvh":
@@ -93,6 +97,14 @@ def save(motion, path, **options) -> None:
         from .gltf import save_gltf
 
         save_gltf(motion, p, **options)
+    elif ext in (".xml", ".mjcf"):
+        from .mjcf import save_mjcf
+
+        save_mjcf(motion if isinstance(motion, Skeleton) else to_motion(motion), p, **options)
+    elif ext == ".npy":
+        from .mjcf import save_qpos
+
+        save_qpos(to_motion(motion), p, **options)
     else:
         raise ManikinError(f"{p}: cannot write {ext or 'files without an extension'!r}; "
                            f"writable: {', '.join(WRITE_FORMATS)}")

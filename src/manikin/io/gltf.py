@@ -353,7 +353,7 @@ def save_gltf(motion, path, *, interpolation: str | None = None, binary: bool | 
     ``interpolation`` forces one); ``skeleton=`` when the clip carries none. The file is
     written atomically.
     """
-    from .hanim import _atomic_write
+    from .._files import atomic_write_bytes
 
     p = Path(path)
     if binary is None:
@@ -371,7 +371,7 @@ def save_gltf(motion, path, *, interpolation: str | None = None, binary: bool | 
         doc["buffers"][0]["uri"] = ("data:application/octet-stream;base64,"
                                     + base64.b64encode(data).decode("ascii"))
         out = json.dumps(doc, indent=1).encode("utf-8")
-    _atomic_write(p, out)
+    atomic_write_bytes(p, out)
 
 
 # ----------------------------------------------------------------------------------------

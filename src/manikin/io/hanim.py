@@ -1101,21 +1101,6 @@ def save_hanim(motion, path, *, encoding: str | None = None, name: str | None = 
         text = _xml(top, routes, label)
     else:
         text = _classic(top, routes, label, vrml97=(enc == "vrml97"))
-    _atomic_write(p, text.encode("utf-8"))
+    from .._files import atomic_write_bytes
 
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    import os
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    atomic_write_bytes(p, text.encode("utf-8"))

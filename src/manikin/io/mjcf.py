@@ -60,7 +60,8 @@ import numpy as np
 from ..errors import ParseError, ShapeError, SkeletonError
 from ..skeleton import EndSite, Joint, Pose, Skeleton
 
-__all__ = ["load_mjcf", "parse_mjcf", "pose_from_qpos", "qpos_size", "reference_qpos"]
+__all__ = ["load_mjcf", "parse_mjcf", "pose_from_qpos", "qpos_size", "reference_qpos",
+           "save_mjcf", "format_mjcf", "save_qpos", "qpos_from_motion"]
 
 #: bounds on hostile input
 MAX_BYTES = 64 * 1024 * 1024  # one file
@@ -793,3 +794,362 @@ def pose_from_qpos(skeleton: Skeleton, qpos) -> Pose:
         R[...] = _qmul(R, local)
         t[...] = anchor - _qrot(R, pos)
     return Pose(rot, trans[..., 0, :].copy(), trans)
+
+
+# ---- export: a manikin figure as a MuJoCo model -------------------------------------------------
+#: Y-up figures (H-Anim, BVH, glTF) are turned Z-up for MuJoCo by this rotation of the root:
+#: x -> y, y -> z, z -> x (120° about (1, 1, 1)), so a figure facing +Z faces +X in MuJoCo, as
+#: MuJoCo's own humanoid does. Skeletons that record ``metadata["up"] == "Z"`` are not turned.
+Y_UP_TO_Z_UP = (0.5, 0.5, 0.5, 0.5)
+
+#: Dempster's segment mass fractions as adapted by Winter (../shared/reference/anthropometry.md
+#: §2a), keyed by the H-Anim segment each one covers: total arm 0.050 = upper arm 0.028 +
+#: forearm 0.016 + hand 0.006; total leg 0.161 = thigh 0.100 + shank 0.0465 + foot 0.0145.
+SEGMENT_MASS_FRACTIONS = {"head_neck": 0.081, "trunk": 0.497, "upper_arm": 0.028,
+                          "forearm": 0.016, "hand": 0.006, "thigh": 0.100, "shank": 0.0465,
+                          "foot": 0.0145}
+#: body density (kg/m³) for figures that are not H-Anim humanoids (the dog, robots, BVH files)
+DENSITY = 1000.0
+
+
+def _mass_class(segment: str) -> str:
+    s = segment.lower()
+    side = s[:2] if s[:2] in ("l_", "r_") else ""
+    s = s[len(side):]
+    if s == "thigh":
+        return side + "thigh"
+    if s == "calf":
+        return side + "shank"
+    if s in ("talus", "navicular", "cuboid", "calcaneus", "metatarsal") or s.startswith(
+            ("tarsal", "metatarsal_", "cuneiform")):
+        return side + "foot"
+    if s == "upperarm":
+        return side + "upper_arm"
+    if s == "forearm":
+        return side + "forearm"
+    if s.startswith(("carpal", "metacarpal", "trapezium", "trapezoid", "capitate", "hamate",
+                     "scaphoid", "lunate", "triquetrum", "pisiform")):
+        return side + "hand"
+    if s == "skull" or (len(s) >= 2 and s[0] == "c" and s[1:].isdigit()) or s in (
+            "jaw", "eyeball", "eyebrow", "eyelid"):
+        return "head_neck"
+    return "trunk"
+
+
+@dataclass
+class _ExportJoint:
+    name: str
+    type: str  # hinge, slide, ball, free
+    axis: tuple = (0.0, 0.0, 1.0)
+    range: tuple | None = None
+
+
+def _export_layout(sk: Skeleton) -> list[list[_ExportJoint]]:
+    """The MuJoCo joints of every skeleton joint, in MuJoCo's order."""
+    from ..constraints import MODE_EULER, joint_modes
+
+    modes, _ = joint_modes(sk)
+    used: set[str] = set()
+
+    def unique(name: str) -> str:
+        base, k = name, 2
+        while name in used:
+            name = f"{base}_{k}"
+            k += 1
+        used.add(name)
+        return name
+
+    def rng(i: int, k: int, angular: bool = True):
+        lo, hi = float(sk.lower[i, k]), float(sk.upper[i, k])
+        if not (math.isfinite(lo) or math.isfinite(hi)):
+            return None
+        # one open side: MuJoCo needs both; an angle cannot usefully pass ±π there
+        if angular:
+            lo, hi = (lo if math.isfinite(lo) else -math.pi), (hi if math.isfinite(hi) else
+                                                                math.pi)
+        else:
+            lo, hi = (lo if math.isfinite(lo) else -1e3), (hi if math.isfinite(hi) else 1e3)
+        return (lo, hi) if lo < hi else None
+
+    out = []
+    for i, kind in enumerate(sk.kinds):
+        name = sk.names[i]
+        js: list[_ExportJoint] = []
+        n = int(sk.n_axes[i])
+        if kind == "free" and i == 0:
+            js.append(_ExportJoint(unique(name), "free"))
+        elif kind == "prismatic":
+            js.append(_ExportJoint(unique(name), "slide", tuple(sk.axes[i, 0]), rng(i, 0, False)))
+        elif kind != "fixed":
+            if kind == "free":
+                for k, c in enumerate("xyz"):
+                    js.append(_ExportJoint(unique(f"{name}_t{c}"), "slide",
+                                           tuple(np.eye(3)[k])))
+            if modes[i] == MODE_EULER:
+                letters = sk.joints[i].axes if isinstance(sk.joints[i].axes, str) else None
+                for k in range(n):
+                    label = name if n == 1 else f"{name}_{(letters or 'xyz')[k].lower()}"
+                    js.append(_ExportJoint(unique(label), "hinge", tuple(sk.axes[i, k]),
+                                           rng(i, k)))
+            else:
+                r = None
+                lim = [sk.swing[i], -sk.twist_lower[i], sk.twist_upper[i]]
+                finite = [abs(float(v)) for v in lim if math.isfinite(v)]
+                if math.isfinite(sk.swing[i]):
+                    # MuJoCo limits a ball's total rotation angle: allow swing plus twist
+                    r = (0.0, min(math.pi, sum(finite)))
+                js.append(_ExportJoint(unique(name), "ball", range=r))
+        out.append(js)
+    return out
+
+
+def _up_quat(sk: Skeleton, up: str | None) -> np.ndarray:
+    up = str(up or (sk.metadata.get("up", "Y") if isinstance(sk.metadata, dict) else "Y"))
+    up = up.upper().lstrip("+")
+    if up == "Z":
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    if up != "Y":
+        raise ShapeError(f"up: expected 'Y' or 'Z', got {up!r}")
+    return np.array(Y_UP_TO_Z_UP)
+
+
+def qpos_from_motion(skeleton: Skeleton, rotations, root_positions, translations=None, *,
+                     up: str | None = None) -> np.ndarray:
+    """MuJoCo ``qpos`` ``(..., nq)`` of poses, for the model ``format_mjcf(skeleton)`` writes.
+
+    rotations ``(..., J, 4)``, root_positions ``(..., 3)``, translations ``(..., J, 3)`` or
+    ``None``: as ``forward_kinematics`` takes them. Hinges get the joint's Euler angles about
+    its axes (``constraints.coordinates_from_rotations``), balls the motion quaternion
+    ``rest⁻¹ · rotation``, a free root its world position and rotation (turned Z-up like the
+    model). A root that is not ``free`` stays at its offset in the model.
+    """
+    from ..constraints import coordinates_from_rotations
+    from ..rotations.quaternion import quat_apply, quat_conjugate, quat_multiply
+
+    sk = skeleton
+    layout = _export_layout(sk)
+    rot = np.asarray(rotations, dtype=np.float64)
+    J = len(sk.names)
+    if rot.ndim < 2 or rot.shape[-2:] != (J, 4):
+        raise ShapeError(f"rotations: expected (..., {J}, 4), got {rot.shape}")
+    batch = rot.shape[:-2]
+    rot = rot / np.linalg.norm(rot, axis=-1, keepdims=True)
+    root = np.broadcast_to(np.asarray(root_positions, dtype=np.float64), (*batch, 3))
+    coords = coordinates_from_rotations(sk, rot)
+    up_q = _up_quat(sk, up)
+    cols = []
+    for i, js in enumerate(layout):
+        rest_inv = quat_conjugate(sk.rest_rotations[i])
+        k = 0
+        for j in js:
+            if j.type == "free":
+                cols += [quat_apply(up_q, root), quat_multiply(up_q, rot[..., i, :])]
+            elif j.type == "slide":
+                t = (sk.offsets[i] if translations is None
+                     else np.asarray(translations, dtype=np.float64)[..., i, :])
+                local = quat_apply(rest_inv, t - sk.offsets[i])
+                cols.append(np.sum(local * np.asarray(j.axis), axis=-1, keepdims=True))
+            elif j.type == "hinge":
+                cols.append(coords[..., i, k:k + 1])
+                k += 1
+            else:
+                cols.append(quat_multiply(rest_inv, rot[..., i, :]))
+    if not cols:
+        return np.zeros((*batch, 0))
+    return np.concatenate([np.broadcast_to(c, (*batch, c.shape[-1])) for c in cols], axis=-1)
+
+
+def _num(v: float) -> str:
+    v = float(v)
+    if v == 0:
+        return "0"
+    return repr(v)
+
+
+def _nums(values) -> str:
+    return " ".join(_num(v) for v in np.asarray(values, dtype=np.float64).reshape(-1))
+
+
+def _segment_geoms(sk: Skeleton, radius_scale: float) -> list[list[tuple]]:
+    """Capsules ``(from, to, radius)`` per joint: to each child and end site; a sphere
+    ``(point, None, radius)`` where a joint has no segment."""
+    height = max(sk.height(), float(np.ptp(sk.rest_points(), axis=0).max()), 1e-3)
+    r_min, r_max = 0.004 * height, 0.05 * height
+    geoms: list[list[tuple]] = [[] for _ in sk.names]
+    ends = [[sk.offsets[c] for c in np.flatnonzero(sk.parents == i)] for i in range(len(sk))]
+    for e, p in enumerate(sk.end_site_parents):
+        ends[int(p)].append(sk.end_site_offsets[e])
+    for i, pts in enumerate(ends):
+        for p in pts:
+            length = float(np.linalg.norm(p))
+            if length > 1e-4 * height:
+                r = float(np.clip(radius_scale * length, r_min, r_max))
+                geoms[i].append((np.zeros(3), np.asarray(p, dtype=np.float64), r))
+        if not geoms[i]:
+            geoms[i].append((np.zeros(3), None, 2 * r_min))
+    return geoms
+
+
+def _volume(g) -> float:
+    a, b, r = g
+    length = 0.0 if b is None else float(np.linalg.norm(b - a))
+    return math.pi * r * r * length + 4.0 / 3.0 * math.pi * r ** 3
+
+
+def _body_masses(sk: Skeleton, geoms, total_mass: float | None) -> np.ndarray:
+    volumes = np.array([sum(_volume(g) for g in gs) for gs in geoms])
+    segments = sk.metadata.get("segments") if isinstance(sk.metadata, dict) else None
+    if not isinstance(segments, dict) or not segments:
+        masses = volumes * DENSITY
+        if total_mass is not None:
+            masses *= total_mass / masses.sum()
+        return masses
+    if total_mass is None:
+        stature = float(sk.metadata.get("stature", sk.height()))
+        total_mass = 70.0 * (stature / 1.75) ** 3
+    classes = [_mass_class(str(segments.get(n, n))) for n in sk.names]
+    masses = np.zeros(len(sk.names))
+    present = set(classes)
+    for cls in present:
+        idx = [i for i, c in enumerate(classes) if c == cls]
+        base = cls[2:] if cls[:2] in ("l_", "r_") else cls
+        share = SEGMENT_MASS_FRACTIONS[base] * total_mass
+        masses[idx] = share * volumes[idx] / volumes[idx].sum()
+    # a class the figure lacks (a LOA1 figure has no separate hands) goes to the parent classes
+    return masses * (total_mass / masses.sum())
+
+
+def format_mjcf(obj, *, mass: float | None = None, up: str | None = None,
+                keyframes: bool = True, radius_scale: float = 0.12) -> str:
+    """An MJCF document of a ``Skeleton`` or a ``Motion``'s figure (see ``save_mjcf``)."""
+    from xml.sax.saxutils import quoteattr
+
+    from ..motion import Motion
+    from ..rotations.quaternion import quat_apply, quat_multiply
+    from .formats import to_motion
+
+    motion = to_motion(obj) if not isinstance(obj, Skeleton) else None
+    sk = obj if isinstance(obj, Skeleton) else motion.skeleton
+    if not (mass is None or (isinstance(mass, (int, float)) and mass > 0 and math.isfinite(mass))):
+        raise ShapeError(f"mass: expected a positive number of kilograms, got {mass!r}")
+    layout = _export_layout(sk)
+    geoms = _segment_geoms(sk, radius_scale)
+    masses = _body_masses(sk, geoms, mass)
+    up_q = _up_quat(sk, up)
+    skip_world = (sk.names[0] == "world" and sk.kinds[0] == "fixed"
+                  and not np.any(sk.offsets[0]) and np.allclose(sk.rest_rotations[0],
+                                                               [1, 0, 0, 0]))
+    if "world" in sk.names[1 if skip_world else 0:]:
+        raise ShapeError("a joint named 'world' cannot be written: MuJoCo reserves the name "
+                         "for its world body")
+    q = quoteattr
+    lines = [f"<mujoco model={q(sk.name or 'manikin')}>",
+             "  <!-- written by manikin: one body per joint, capsule geoms per segment -->",
+             '  <compiler angle="radian" autolimits="true"/>',
+             '  <option timestep="0.002"/>',
+             "  <default>",
+             '    <joint damping="0.5" armature="0.01"/>',
+             '    <geom contype="1" conaffinity="0" condim="3" friction="1 0.1 0.01"/>',
+             "  </default>",
+             "  <worldbody>"]
+    rest_world = quat_apply(up_q, sk.rest_points())
+    floor = float(rest_world[:, 2].min()) - min(g[2] for gs in geoms for g in gs)
+    lines.append(f'    <geom name="floor" type="plane" size="0 0 0.05" pos="0 0 {_num(floor)}" '
+                 'contype="1" conaffinity="1"/>')
+    sites_of: dict[int, list[int]] = {}
+    for e, p in enumerate(sk.end_site_parents):
+        sites_of.setdefault(int(p), []).append(e)
+    depth_of = {}
+    open_stack: list[int] = []
+    for i in range(len(sk.names)):
+        parent = int(sk.parents[i])
+        while open_stack and open_stack[-1] != parent:
+            open_stack.pop()
+            lines.append("  " * (len(open_stack) + 2) + "</body>")
+        if i == 0 and skip_world:
+            open_stack.append(0)
+            depth_of[0] = 0
+            continue
+        ind = "  " * (len(open_stack) + 2)
+        pos, quat = sk.offsets[i], sk.rest_rotations[i]
+        if parent < 0 or (parent == 0 and skip_world):
+            pos, quat = quat_apply(up_q, pos), quat_multiply(up_q, quat)
+        lines.append(f'{ind}<body name={q(sk.names[i])} pos="{_nums(pos)}" '
+                     f'quat="{_nums(quat)}">')
+        for j in layout[i]:
+            if j.type == "free":
+                lines.append(f"{ind}  <freejoint name={q(j.name)}/>")
+                continue
+            attrs = f'name={q(j.name)} type="{j.type}"'
+            if j.type != "ball":
+                attrs += f' axis="{_nums(j.axis)}"'
+            if j.range is not None:
+                attrs += f' range="{_nums(j.range)}"'
+            lines.append(f"{ind}  <joint {attrs}/>")
+        body_volume = sum(_volume(g) for g in geoms[i])
+        for a, b, r in geoms[i]:
+            m = masses[i] * _volume((a, b, r)) / body_volume
+            if b is None:
+                lines.append(f'{ind}  <geom type="sphere" size="{_num(r)}" mass="{_num(m)}"/>')
+            else:
+                lines.append(f'{ind}  <geom type="capsule" fromto="{_nums(np.concatenate([a, b]))}"'
+                             f' size="{_num(r)}" mass="{_num(m)}"/>')
+        for e in sites_of.get(i, []):
+            lines.append(f'{ind}  <site name={q(sk.end_site_names[e])} '
+                         f'pos="{_nums(sk.end_site_offsets[e])}"/>')
+        open_stack.append(i)
+    while open_stack:
+        i = open_stack.pop()
+        if not (i == 0 and skip_world):
+            lines.append("  " * (len(open_stack) + 2) + "</body>")
+    lines.append("  </worldbody>")
+    if keyframes and isinstance(motion, Motion):
+        qpos = qpos_from_motion(sk, motion.rotations, motion.root_positions,
+                                motion.translations, up=up)
+        if qpos.shape[-1]:
+            lines.append("  <keyframe>")
+            for t, row in enumerate(qpos):
+                lines.append(f'    <key name="frame{t}" time="{_num(t * motion.frame_time)}" '
+                             f'qpos="{_nums(row)}"/>')
+            lines.append("  </keyframe>")
+    lines.append("</mujoco>")
+    return "\n".join(lines) + "\n"
+
+
+def save_mjcf(obj, path, *, mass: float | None = None, up: str | None = None,
+              keyframes: bool = True, radius_scale: float = 0.12) -> None:
+    """Write a figure (a ``Skeleton``, or a ``Motion``/``Clip`` with its frames as
+    ``<keyframe>`` keys) as an MJCF model MuJoCo loads and simulates (atomically).
+
+    One body per joint, named after it (pos = offset, quat = rest rotation); joints by kind:
+    hinge → ``hinge``; universal and Euler-box ball → one ``hinge`` per axis (``<name>_x`` ...)
+    in the joint's intrinsic order with its ranges; other balls → ``ball`` (a cone limit
+    becomes MuJoCo's total-angle range, swing + twist); prismatic → ``slide``; the free root →
+    ``<freejoint>``; another free joint → three slides and its rotation joints. One-sided
+    limits get ±π on the open side. Geoms: a capsule from each joint to each child and end
+    site (radius ``radius_scale`` × length, clipped to 0.4–5 % of the figure's size), a small
+    sphere where a joint has none; masses from Dempster's segment fractions (Winter) of
+    ``mass`` (default 70 kg × (stature / 1.75 m)³) for H-Anim humanoids, else from a density of
+    1000 kg/m³ (scaled to ``mass`` when given). Self-collisions are off; a floor plane sits
+    under the rest pose. Y-up figures are turned Z-up (``Y_UP_TO_Z_UP``) unless ``up="Z"``.
+    Frames as keys: ``qpos_from_motion``.
+    """
+    from .._files import atomic_write_text
+
+    atomic_write_text(path, format_mjcf(obj, mass=mass, up=up, keyframes=keyframes,
+                                        radius_scale=radius_scale))
+
+
+def save_qpos(obj, path, *, up: str | None = None) -> None:
+    """Write a motion's frames as MuJoCo ``qpos`` rows ``(T, nq)`` (``.npy``, float64) in the
+    joint order of the model ``save_mjcf`` writes for the same figure."""
+    import io as _io
+
+    from .._files import atomic_write_bytes
+    from .formats import to_motion
+
+    m = to_motion(obj)
+    qpos = qpos_from_motion(m.skeleton, m.rotations, m.root_positions, m.translations, up=up)
+    buf = _io.BytesIO()
+    np.save(buf, qpos)
+    atomic_write_bytes(path, buf.getvalue())
