@@ -330,9 +330,9 @@ def test_writes_motions_that_did_not_come_from_bvh(tmp_path):
                                "Yrotation")
     assert chans["knee"] == ("Zrotation", "Xrotation", "Yrotation")  # default order ZXY
     assert chans["slide"][:3] == ("Xposition", "Yposition", "Zposition")
-    # End Sites are written as plain "End Site" (what every reader accepts): read back, they are
-    # named after their joint; 'slide' was a leaf without one and got a short one
-    assert back.skeleton.end_site_names == ("knee_end", "slide_end")
+    # End Sites keep their names ("End Site toe"; a default "<joint>_end" name is written as a
+    # plain "End Site"); 'slide' was a leaf without one and got a short one
+    assert back.skeleton.end_site_names == ("toe", "slide_end")
     np.testing.assert_allclose(back.skeleton.end_site_offsets[1], [0, 0.05, 0])
     np.testing.assert_allclose(back.positions(), m.positions(), atol=1e-12)
     np.testing.assert_allclose(back.positions(True)[:, :5], m.positions(True), atol=1e-12)

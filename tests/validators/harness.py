@@ -1,5 +1,6 @@
-"""Test helpers around the real tools: the Khronos glTF validator (Node) and the X_ITE X3D
-browser in headless Chromium (Playwright). Recipes: /work/shared/VALIDATORS.md, docs/formats.md.
+"""Test helpers around the real tools: the Khronos glTF validator and three.js's loaders (Node)
+and the X_ITE X3D browser in headless Chromium (Playwright). Recipes: /work/shared/VALIDATORS.md,
+docs/formats.md.
 
 Install: ``npm ci --prefix tests/validators`` (exact versions from package-lock.json) and
 Debian's ``chromium``. Without them the tests skip with the reason, except under CI
@@ -36,6 +37,22 @@ def need_node_package(package: str) -> None:
         missing("node is not installed")
     if not (NODE_MODULES / package).is_dir():
         missing(f"{package} is not installed: run `npm ci --prefix tests/validators`")
+
+
+# ---- three.js loaders ------------------------------------------------------------------
+
+def threejs_positions(path, times) -> dict:
+    """``{"positions": [{node: [x, y, z]}, ...] (one per time), "errors", "duration"}``: a BVH
+    / glTF file as three.js's own ``BVHLoader`` / ``GLTFLoader`` read it and its
+    ``AnimationMixer`` plays it (Node, no browser); ``errors``: what the loaders printed with
+    ``console.error``."""
+    need_node_package("three")
+    r = subprocess.run(["node", str(HERE / "threejs_positions.mjs"), str(path),
+                        json.dumps([float(t) for t in times])], capture_output=True, text=True,
+                       timeout=120)
+    if r.returncode != 0:
+        raise AssertionError(f"three.js could not read {path}: {r.stderr[-2000:]}")
+    return json.loads(r.stdout)
 
 
 # ---- glTF ------------------------------------------------------------------------------

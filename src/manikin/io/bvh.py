@@ -26,8 +26,19 @@ as written), ``"bvh_no_end_site"`` (leaf joints the file gave no End Site), ``"b
 Writing a motion that did not come from BVH: every joint gets three rotation channels in the
 order of its ``axes`` when that is a 3-letter string, else ``ZXY`` (the original Biovision
 order); the root and any joint whose translations differ from its offset get ``Xposition
-Yposition Zposition`` first. Leaf joints without an end site get a short ``End Site`` along their
-bone (a quarter of the bone's length), because BVH readers expect one. Rest rotations are not
+Yposition Zposition`` first, and a root with position channels gets ``OFFSET 0 0 0`` (the
+channels give its position; three.js's ``BVHLoader`` would add a non-zero OFFSET to them).
+Leaf joints without an end site get a short ``End Site`` along their
+bone (a quarter of the bone's length), because BVH readers expect one.
+
+End sites are written as ``End Site`` blocks of leaf joints only, as ``End Site <name>`` unless
+the name is the default ``<parent>_end`` (Blender's importer, three.js's ``BVHLoader`` and the
+``bvh`` package skip a name after ``End Site``; manikin reads it back, so names survive a round
+trip). The end sites of a joint with children (the H-Anim humanoid's heel,
+``l_calcaneous_post`` on ``l_talocrural``) are left out: those three readers parse such a block,
+but Blender then points the joint's bone at the site instead of its child (a heel bone instead
+of a foot bone); ``save_bvh(..., inner_sites=True)`` writes them anyway, and a motion read from
+BVH writes back the inner end sites its file had. Rest rotations are not
 representable in BVH: the full local rotation of every frame is written, so world positions are
 preserved exactly while the written rest pose has identity rotations.
 """
@@ -564,10 +575,13 @@ def _channels_for(motion: Motion, j: int, order_default: str) -> list[str]:
     return chans
 
 
-def format_bvh(motion: Motion | Skeleton, order: str = DEFAULT_ORDER) -> str:
+def format_bvh(motion: Motion | Skeleton, order: str = DEFAULT_ORDER, *,
+               inner_sites: bool | None = None) -> str:
     """The text of a BVH file for ``motion`` (see the module docstring for the conventions).
 
-    A ``Skeleton`` is written as one frame of its rest pose.
+    A ``Skeleton`` is written as one frame of its rest pose. ``inner_sites``: write the end
+    sites of joints that have children too (default: only for a motion read from BVH, which
+    had them there; see the module docstring).
     """
     if isinstance(motion, Skeleton):  # its rest pose, one frame
         rest = motion.rest_pose()
@@ -621,6 +635,14 @@ def format_bvh(motion: Motion | Skeleton, order: str = DEFAULT_ORDER) -> str:
     # hierarchy
     meta = motion.metadata if isinstance(motion.metadata, dict) else {}
     no_end = set(meta.get("bvh_no_end_site", ())) if "bvh_channels" in meta else set()
+    if inner_sites is None:
+        inner_sites = "bvh_channels" in meta
+    # Position channels replace a joint's OFFSET (Blender, manikin), but three.js's BVHLoader
+    # adds them to it: a root written with both shows at twice its height there. A root with
+    # position channels gets OFFSET 0 (same positions everywhere) unless the motion came from
+    # a BVH file, whose OFFSET is reproduced as read.
+    zero_root_offset = "bvh_channels" not in meta and any(
+        c.endswith("position") for c in channels[0])
     sites_of: dict[int, list[int]] = {}
     for e, p in enumerate(sk.end_site_parents.tolist()):
         sites_of.setdefault(p, []).append(e)
@@ -636,17 +658,22 @@ def format_bvh(motion: Motion | Skeleton, order: str = DEFAULT_ORDER) -> str:
         pad = "\t" * depth
         out.append(f"{pad}{'ROOT' if j == 0 else 'JOINT'} {sk.names[j]}")
         out.append(pad + "{")
-        out.append(f"{pad}\tOFFSET {vec(sk.offsets[j])}")
+        offset = sk.offsets[j]
+        if j == 0 and zero_root_offset:
+            offset = np.zeros(3)
+        out.append(f"{pad}\tOFFSET {vec(offset)}")
         out.append(f"{pad}\tCHANNELS {len(channels[j])} {' '.join(channels[j])}".rstrip())
         for c in children.get(j, []):
             write(c, depth + 1)
-        sites = sites_of.get(j, [])
+        sites = sites_of.get(j, []) if (inner_sites or not children.get(j)) else []
         if not sites and not children.get(j) and sk.names[j] not in no_end:
             off = 0.25 * sk.offsets[j]
             out.extend([f"{pad}\tEnd Site", f"{pad}\t{{", f"{pad}\t\tOFFSET {vec(off)}",
                         f"{pad}\t}}"])
         for e in sites:
-            out.extend([f"{pad}\tEnd Site", f"{pad}\t{{",
+            site = sk.end_site_names[e]
+            label = "End Site" if site == f"{sk.names[j]}_end" else f"End Site {site}"
+            out.extend([f"{pad}\t{label}", f"{pad}\t{{",
                         f"{pad}\t\tOFFSET {vec(sk.end_site_offsets[e])}", f"{pad}\t}}"])
         out.append(pad + "}")
 
@@ -671,7 +698,7 @@ def _float_or_none(text: str):
 
 
 def save_bvh(motion: Motion | Skeleton, path: str | os.PathLike,
-             order: str = DEFAULT_ORDER) -> None:
+             order: str = DEFAULT_ORDER, *, inner_sites: bool | None = None) -> None:
     """Write ``motion`` to a BVH file at ``path`` (atomically: a temporary file, then rename).
 
     Joints read from BVH keep their channels and order (``motion.metadata["bvh_channels"]``);
@@ -679,4 +706,4 @@ def save_bvh(motion: Motion | Skeleton, path: str | os.PathLike,
     """
     from .._files import atomic_write_text
 
-    atomic_write_text(path, format_bvh(motion, order))
+    atomic_write_text(path, format_bvh(motion, order, inner_sites=inner_sites))
