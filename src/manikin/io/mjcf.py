@@ -58,6 +58,8 @@ from xml.parsers import expat
 import numpy as np
 
 from ..errors import ParseError, ShapeError, SkeletonError
+from ..rotations.matrix import quat_from_matrix
+from ..rotations.quaternion import quat_apply, quat_from_axis_angle, quat_multiply
 from ..skeleton import EndSite, Joint, Pose, Skeleton
 
 __all__ = ["load_mjcf", "parse_mjcf", "pose_from_qpos", "qpos_size", "reference_qpos",
@@ -214,46 +216,6 @@ def _unit(v, what: str, node: _Node) -> np.ndarray:
     return a / n
 
 
-def _quat_mul(a, b) -> np.ndarray:
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.array([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw])
-
-
-def _quat_axis_angle(axis, angle: float) -> np.ndarray:
-    s = math.sin(0.5 * angle)
-    return np.array([math.cos(0.5 * angle), axis[0] * s, axis[1] * s, axis[2] * s])
-
-
-def _quat_rotate(q, v) -> np.ndarray:
-    w, u = q[0], np.asarray(q[1:])
-    v = np.asarray(v, dtype=np.float64)
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
-
-
-def _quat_from_matrix(m: np.ndarray) -> np.ndarray:
-    """wxyz of a proper rotation matrix (MuJoCo's mju_mat2Quat branches)."""
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr > 0:
-        s = math.sqrt(tr + 1.0) * 2
-        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
-    else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
-    q = np.array(q)
-    return q / np.linalg.norm(q)
-
-
 @dataclass(frozen=True)
 class _Compiler:
     degree: bool = True
@@ -281,29 +243,29 @@ def _orientation(attrs: dict, comp: _Compiler, what: str, node: _Node) -> np.nda
         return _unit(_numbers(text, 4, f"{what} quat", node), f"{what} quat", node)
     if kind == "axisangle":
         v = _numbers(text, 4, f"{what} axisangle", node)
-        return _quat_axis_angle(_unit(v[:3], f"{what} axisangle axis", node), comp.angle(v[3]))
+        return quat_from_axis_angle(_unit(v[:3], f"{what} axisangle axis", node), comp.angle(v[3]))
     if kind == "euler":
         v = _numbers(text, 3, f"{what} euler", node)
         q = np.array([1.0, 0.0, 0.0, 0.0])
         for letter, angle in zip(comp.eulerseq, v, strict=True):
             axis = np.eye(3)["xyz".index(letter.lower())]
-            r = _quat_axis_angle(axis, comp.angle(angle))
+            r = quat_from_axis_angle(axis, comp.angle(angle))
             # MuJoCo: lowercase axes move with the frame (intrinsic), uppercase stay fixed
-            q = _quat_mul(q, r) if letter.islower() else _quat_mul(r, q)
+            q = quat_multiply(q, r) if letter.islower() else quat_multiply(r, q)
         return q / np.linalg.norm(q)
     if kind == "xyaxes":
         v = _numbers(text, 6, f"{what} xyaxes", node)
         x = _unit(v[:3], f"{what} xyaxes x", node)
         y = np.asarray(v[3:]) - x * float(np.dot(x, v[3:]))
         y = _unit(y, f"{what} xyaxes y (after removing its x part)", node)
-        return _quat_from_matrix(np.column_stack([x, y, np.cross(x, y)]))
+        return quat_from_matrix(np.column_stack([x, y, np.cross(x, y)]))
     z = _unit(_numbers(text, 3, f"{what} zaxis", node), f"{what} zaxis", node)
     # MuJoCo's mju_quatZ2Vec: the shortest rotation taking +Z to z
     axis = np.cross([0.0, 0.0, 1.0], z)
     s = float(np.linalg.norm(axis))
     if s < 1e-10:
         return np.array([1.0, 0.0, 0.0, 0.0]) if z[2] > 0 else np.array([0.0, 1.0, 0.0, 0.0])
-    return _quat_axis_angle(axis / s, math.atan2(s, z[2]))
+    return quat_from_axis_angle(axis / s, math.atan2(s, z[2]))
 
 
 def _vec3(attrs: dict, key: str, default, what: str, node: _Node) -> np.ndarray:
@@ -516,8 +478,8 @@ def _walk(world: _Node, classes: dict, comp: _Compiler, ignored: list):
         if tag == "frame":
             attrs = _attrs(node, classes, cls)
             what = "<frame>"
-            pos = fpos + _quat_rotate(fquat, _vec3(attrs, "pos", (0, 0, 0), what, node))
-            quat = _quat_mul(fquat, _orientation(attrs, comp, what, node))
+            pos = fpos + quat_apply(fquat, _vec3(attrs, "pos", (0, 0, 0), what, node))
+            quat = quat_multiply(fquat, _orientation(attrs, comp, what, node))
             sub = node.attrib.get("childclass", cls)
             if sub not in classes:
                 raise ParseError(f"<frame>: unknown childclass {sub!r}", node.source, node.line)
@@ -531,7 +493,7 @@ def _walk(world: _Node, classes: dict, comp: _Compiler, ignored: list):
             k = site_count.get(parent, 0)
             site_count[parent] = k + 1
             name = attrs.get("name", "").strip() or f"{parent or 'world'}_site{k}"
-            pos = fpos + _quat_rotate(fquat, _vec3(attrs, "pos", (0, 0, 0), f"site {name!r}",
+            pos = fpos + quat_apply(fquat, _vec3(attrs, "pos", (0, 0, 0), f"site {name!r}",
                                                    node))
             sites.append((name, parent, pos, node))
             continue
@@ -549,8 +511,8 @@ def _walk(world: _Node, classes: dict, comp: _Compiler, ignored: list):
         if sub not in classes:
             raise ParseError(f"{what}: unknown childclass {sub!r}; defined: "
                              f"{', '.join(sorted(classes))}", node.source, node.line)
-        pos = fpos + _quat_rotate(fquat, _vec3(node.attrib, "pos", (0, 0, 0), what, node))
-        quat = _quat_mul(fquat, _orientation(node.attrib, comp, what, node))
+        pos = fpos + quat_apply(fquat, _vec3(node.attrib, "pos", (0, 0, 0), what, node))
+        quat = quat_multiply(fquat, _orientation(node.attrib, comp, what, node))
         quat = quat / np.linalg.norm(quat)
         body = _Body(name, parent, pos, quat, [], node)
         bodies.append(body)
@@ -615,7 +577,8 @@ def _compiler(model: _Node) -> _Compiler:
     return _Compiler(degree, seq, auto)
 
 
-def _build(model: _Node, source: str) -> Skeleton:
+def _build(model: _Node, source: str, notes: list[str]) -> Skeleton:
+    """The skeleton of a parsed ``<mujoco>`` tree; warnings go to ``notes``."""
     if model.tag != "mujoco":
         raise ParseError(f"expected a <mujoco> root element, got <{model.tag}>", source,
                          model.line)
@@ -659,15 +622,14 @@ def _build(model: _Node, source: str) -> Skeleton:
             name = f"{base}_site" if k == 1 else f"{base}_site{k}"
             k += 1
         if name != base:
-            warnings.warn(f"{node.source}:{node.line}: site {base!r} shares its name with a "
-                          f"body or site; its end site is called {name!r}", stacklevel=3)
+            notes.append(f"{node.source}:{node.line}: site {base!r} shares its name with a "
+                         f"body or site; its end site is called {name!r}")
         seen.add(name)
         end_sites.append(EndSite(name, parent, tuple(pos)))
     if ignored:
         listed = ", ".join(f"<{t}> ({os.path.basename(s)}:{ln})" for t, s, ln in ignored[:10])
         more = f" and {len(ignored) - 10} more" if len(ignored) > 10 else ""
-        warnings.warn(f"{source}: ignored {listed}{more}: manikin reads the body tree only",
-                      stacklevel=3)
+        notes.append(f"{source}: ignored {listed}{more}: manikin reads the body tree only")
     meta = {
         "format": "mjcf",
         "model": model.attrib.get("model", ""),
@@ -684,24 +646,37 @@ def _build(model: _Node, source: str) -> Skeleton:
         raise ParseError(str(exc), source) from None
 
 
-def parse_mjcf(text: str | bytes, source: str = "<string>") -> Skeleton:
-    """The ``Skeleton`` of an MJCF document given as text (``<include>`` is resolved relative
-    to ``source``'s folder when ``source`` is a file path)."""
+def _parse(text: str | bytes, source: str, notes: list[str]) -> Skeleton:
     if len(text) > MAX_BYTES:
         raise ParseError(f"document is longer than the {MAX_BYTES} bytes manikin reads", source)
     counter = _Counter()
     root = _parse_xml(text, source, counter)
     folder = os.path.dirname(os.path.realpath(source))
     _expand_includes(root, folder, counter, (os.path.realpath(source),))
-    return _build(root, source)
+    return _build(root, source, notes)
+
+
+def parse_mjcf(text: str | bytes, source: str = "<string>") -> Skeleton:
+    """The ``Skeleton`` of an MJCF document given as text (``<include>`` is resolved relative
+    to ``source``'s folder when ``source`` is a file path)."""
+    notes: list[str] = []
+    sk = _parse(text, source, notes)
+    for note in notes:
+        warnings.warn(note, UserWarning, stacklevel=2)
+    return sk
 
 
 def load_mjcf(path) -> Skeleton:
     """Read an MJCF (MuJoCo XML) file as a ``Skeleton``: one joint per body, named after it,
     the rest pose being the model's reference configuration. See the module doc for the
-    mapping; raises ``ParseError`` (file, line) for anything broken or unsupported."""
+    mapping; raises ``ParseError`` (file, line) for anything broken or unsupported and warns
+    (``UserWarning``) about what it ignored."""
     path = os.fspath(path)
-    return parse_mjcf(_read_bytes(path, path, None), path)
+    notes: list[str] = []
+    sk = _parse(_read_bytes(path, path, None), path, notes)
+    for note in notes:
+        warnings.warn(note, UserWarning, stacklevel=2)
+    return sk
 
 
 # ---- MuJoCo qpos -> manikin pose ----------------------------------------------------------------
@@ -734,21 +709,6 @@ def reference_qpos(skeleton: Skeleton) -> np.ndarray:
     return q
 
 
-def _qmul(a, b):
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
-
-
-def _qrot(q, v):
-    w, u = q[..., :1], q[..., 1:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
-
-
 def pose_from_qpos(skeleton: Skeleton, qpos) -> Pose:
     """The manikin pose of MuJoCo joint values, exactly as ``mj_kinematics`` places the bodies.
 
@@ -778,10 +738,10 @@ def pose_from_qpos(skeleton: Skeleton, qpos) -> Pose:
             R[...] = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
             continue
         if j["type"] == "slide":
-            t += _qrot(R, np.asarray(j["axis"])) * (q[..., a, None] - j["ref"])
+            t += quat_apply(R, np.asarray(j["axis"])) * (q[..., a, None] - j["ref"])
             continue
         pos = np.asarray(j["pos"], dtype=np.float64)
-        anchor = t + _qrot(R, pos)
+        anchor = t + quat_apply(R, pos)
         if j["type"] == "hinge":
             half = 0.5 * (q[..., a, None] - j["ref"])
             local = np.concatenate([np.cos(half), np.sin(half) * np.asarray(j["axis"])], -1)
@@ -791,8 +751,8 @@ def pose_from_qpos(skeleton: Skeleton, qpos) -> Pose:
             if np.any(norm < 1e-12):
                 raise ShapeError(f"qpos: ball joint {j['name']!r} has a zero quaternion")
             local = local / norm
-        R[...] = _qmul(R, local)
-        t[...] = anchor - _qrot(R, pos)
+        R[...] = quat_multiply(R, local)
+        t[...] = anchor - quat_apply(R, pos)
     return Pose(rot, trans[..., 0, :].copy(), trans)
 
 
@@ -924,7 +884,7 @@ def qpos_from_motion(skeleton: Skeleton, rotations, root_positions, translations
     model). A root that is not ``free`` stays at its offset in the model.
     """
     from ..constraints import coordinates_from_rotations
-    from ..rotations.quaternion import quat_apply, quat_conjugate, quat_multiply
+    from ..rotations.quaternion import quat_conjugate
 
     sk = skeleton
     layout = _export_layout(sk)
@@ -1025,7 +985,6 @@ def format_mjcf(obj, *, mass: float | None = None, up: str | None = None,
     from xml.sax.saxutils import quoteattr
 
     from ..motion import Motion
-    from ..rotations.quaternion import quat_apply, quat_multiply
     from .formats import to_motion
 
     motion = to_motion(obj) if not isinstance(obj, Skeleton) else None
