@@ -29,8 +29,8 @@ from ..errors import ManikinError
 __all__ = ["load", "save", "convert", "to_motion", "scale_motion", "resample", "change_up",
            "READ_FORMATS", "WRITE_FORMATS"]
 
-READ_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".urdf")
-WRITE_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb")
+READ_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".urdf", ".xml", ".mjcf")
+WRITE_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".xml", ".mjcf", ".npy")
 
 
 def _suffix(path) -> str:
@@ -38,12 +38,13 @@ def _suffix(path) -> str:
 
 
 def load(path, *, allow_external: bool = True, **options):
-    """A ``Motion`` (or ``Skeleton`` for URDF and model names) from a file, by its extension.
+    """A ``Motion`` (or ``Skeleton`` for URDF, MJCF and model names) from a file, by its extension.
 
     ``options`` go to the format's reader (``fps``/``clip`` for H-Anim, ``animation``/``fps``
     for glTF, ``scale`` for BVH). ``allow_external=False`` refuses any file the document
     references (glTF buffers and images other than ``data:`` URIs or the GLB BIN chunk); use
-    it for files from strangers. The other formats read no referenced files.
+    it for files from strangers (MJCF ``<include>`` is refused too). The other formats read
+    no referenced files.
     """
     p = Path(path)
     ext = _suffix(p)
@@ -70,13 +71,21 @@ def load(path, *, allow_external: bool = True, **options):
         from .urdf import load_urdf
 
         return load_urdf(p, **options)
+    if ext in (".xml", ".mjcf"):
+        from .mjcf import load_mjcf
+
+        return load_mjcf(p, allow_external=allow_external, **options)
     raise ManikinError(f"{p}: unknown file type {ext!r}; readable: {', '.join(READ_FORMATS)} "
                        "or a model name (humanoid, dog)")
 
 
 def save(motion, path, **options) -> None:
     """Write a ``Motion`` (or a ``Skeleton``, or an ``animation.Clip``: kept as keys in H-Anim
-    and glTF, baked at 30 fps for BVH) to ``path`` in the format of its extension."""
+    and glTF, baked at 30 fps for BVH and MJCF) to ``path`` in the format of its extension.
+    MJCF gets the figure as a MuJoCo model and a motion's frames as ``<keyframe>`` keys;
+    ``.npy`` the frames as MuJoCo ``qpos`` rows of that model."""
+    from ..skeleton import Skeleton
+
     p = Path(path)
     ext = _suffix(p)
     if ext == ".bvh":
@@ -91,6 +100,14 @@ def save(motion, path, **options) -> None:
         from .gltf import save_gltf
 
         save_gltf(motion, p, **options)
+    elif ext in (".xml", ".mjcf"):
+        from .mjcf import save_mjcf
+
+        save_mjcf(motion if isinstance(motion, Skeleton) else to_motion(motion), p, **options)
+    elif ext == ".npy":
+        from .mjcf import save_qpos
+
+        save_qpos(to_motion(motion), p, **options)
     else:
         raise ManikinError(f"{p}: cannot write {ext or 'files without an extension'!r}; "
                            f"writable: {', '.join(WRITE_FORMATS)}")
