@@ -13,6 +13,7 @@ from .jacobian import jacobian
 from .result import IKResult
 from .solve import METHODS, solve_ik
 from .targets import Target, TargetError
+from .two_bone import TwoBoneResult, two_bone_ik
 
-__all__ = ["METHODS", "Chain", "IKResult", "Target", "TargetError", "get_chain", "jacobian",
-           "solve_ik"]
+__all__ = ["METHODS", "Chain", "IKResult", "Target", "TargetError", "TwoBoneResult", "get_chain",
+           "jacobian", "solve_ik", "two_bone_ik"]
