@@ -1,4 +1,4 @@
-"""``solve_ik``: one function in front of the five solvers."""
+"""``solve_ik``: one function in front of the six solvers."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ from .fabrik import _tree as fabrik_tree
 from .result import IKResult
 from .targets import Target, TargetError, as_target
 
-METHODS = ("dls", "jacobian_transpose", "ccd", "vector", "fabrik")
-_POLE_METHODS = ("dls",)
+METHODS = ("dls", "jacobian_transpose", "ccd", "vector", "fabrik", "natural")
+_POLE_METHODS = ("dls", "natural")
 
 
 def _solver(method: str):
@@ -31,6 +31,8 @@ def _solver(method: str):
         from . import vector as mod
     elif method == "fabrik":
         from . import fabrik as mod
+    elif method == "natural":
+        from . import natural as mod
     else:
         raise ManikinError(f"unknown IK method {method!r}; valid methods: {', '.join(METHODS)}")
     return mod
@@ -117,21 +119,38 @@ def _target_arrays(chain, targets: list[Target]):
     return tf, ti, has_pos, has_ori
 
 
-def solve_ik(skeleton, pose, targets, method: str = "dls", tolerance: float = 1e-4,
+def default_method(skeleton) -> str:
+    """``"natural"`` on H-Anim humanoids, else ``"dls"``: what ``solve_ik`` uses by default."""
+    m = getattr(skeleton, "_manikin_ik_default", None)
+    if m is None:
+        from .natural import applies
+
+        m = "natural" if applies(skeleton) else "dls"
+        try:
+            object.__setattr__(skeleton, "_manikin_ik_default", m)
+        except (AttributeError, TypeError):
+            pass
+    return m
+
+
+def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: float = 1e-4,
              orientation_tolerance: float | None = None, max_iterations: int | None = None,
              step: float | None = None, sensitivity: float | None = None, restarts: int = 0,
              nudges: int | None = None, seed=0, base: str | None = None, frozen=(),
-             max_chain_length: int | None = None, move_root=False) -> IKResult:
+             max_chain_length: int | None = None, move_root=False,
+             pin_feet: bool | None = None, posture=None) -> IKResult:
     """Pose ``skeleton`` so that its effectors reach ``targets``, starting from ``pose``.
 
     targets: ``{name: Target(position=..., orientation=..., weight=...)}``; a name is a joint or
         an end site; a bare ``(3,)`` value is a position target.
-    method: ``"dls"`` (damped least squares, the fast default), ``"jacobian_transpose"``,
-        ``"ccd"``, ``"vector"`` (the paper's simple method) or ``"fabrik"``.
+    method: ``"natural"`` (the pose a person would take: ``ik/natural.py``; the default on
+        H-Anim humanoids), ``"dls"`` (damped least squares, the fast default elsewhere),
+        ``"jacobian_transpose"``, ``"ccd"``, ``"vector"`` (the paper's simple method) or
+        ``"fabrik"``.
     tolerance: position tolerance in the figure's units (default 1e-4).
     orientation_tolerance: radians (default: ``tolerance``).
-    max_iterations: per attempt (default per method: dls 30, jacobian_transpose 2000, ccd and
-        vector 1000, fabrik 300).
+    max_iterations: per attempt (default per method: natural 40, dls 30, jacobian_transpose
+        2000, ccd and vector 1000, fabrik 300).
     step: the largest change of any DOF in one iteration (radians; chain lengths for a root
         translation). sensitivity: scales each method's own step (1 = the full step).
     nudges: when an attempt stalls short of the targets (a saddle such as a straight arm, a
@@ -139,16 +158,26 @@ def solve_ik(skeleton, pose, targets, method: str = "dls", tolerance: float = 1e
         DOF, this many times (seeded by ``seed``); default 0 for dls (it escapes saddles with
         CCD sweeps inside its loop), 3 for the other methods.
     restarts: when still not converged, retry this many times from random poses inside the limits
-        (seeded by ``seed``), keeping the best result.
+        (seeded by ``seed``), keeping the best result. (``"natural"``: when it stops short of
+        the targets, ``"dls"`` continues from its pose with these ``nudges`` and ``restarts``.)
     base: the chains stop at this joint (it still rotates; everything above it is held).
     frozen: joint names held still (a joint mask). max_chain_length: moving joints per effector.
     move_root: ``False`` (a free root stays put), ``"rotation"`` or ``True`` (the root also
         translates).
+    pin_feet: ``"natural"`` only: hold the feet that have no target where they stand (default:
+        when the root moves), so a drag of the upper body bends the legs and leans instead of
+        lifting the feet.
+    posture: ``"natural"`` only: the pose the joints that no task needs drift back to, in the
+        null space of the tasks: ``"start"`` (default: the given pose, the least change, what a
+        drag wants), ``"prior"`` (the mean pose of real captures, for poses rebuilt from a few
+        points) or a number in [0, 1] between them.
 
     Every joint the solver moves stays inside its limits at every iteration. The input pose is
     never changed. An unreachable target gives the closest pose the solver reaches toward it,
     with ``converged=False``.
     """
+    if method is None:
+        method = default_method(skeleton)
     # fast path: the same skeleton, effectors and options as an earlier call (a drag, a
     # benchmark, a fitting loop): everything but the pose and the target values was checked
     # and packed then (``_Prepared``)
@@ -169,13 +198,13 @@ def solve_ik(skeleton, pose, targets, method: str = "dls", tolerance: float = 1e
         key = None
     result = _solve_checked(skeleton, pose, targets, method, tolerance, orientation_tolerance,
                             max_iterations, step, sensitivity, restarts, nudges, seed, base,
-                            frozen, max_chain_length, move_root, key)
+                            frozen, max_chain_length, move_root, key, pin_feet, posture)
     return result
 
 
 def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_tolerance,
                    max_iterations, step, sensitivity, restarts, nudges, seed, base, frozen,
-                   max_chain_length, move_root, key):
+                   max_chain_length, move_root, key, pin_feet=None, posture=None):
     """``solve_ik`` with every argument checked; with a ``key``, prepares the fast path."""
     mod = _MODULES.get(method) if isinstance(method, str) else None
     if mod is None:
@@ -213,6 +242,22 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
             raise ManikinError(f"{label}: expected an integer >= 0, got {v!r}")
     if not isinstance(pose, Pose):
         raise ManikinError(f"pose: expected a manikin Pose, got {type(pose).__name__}")
+    if method == "natural":
+        _pose_arrays(skeleton, pose)  # shapes checked here; values by the kernel
+        res = mod.solve(skeleton, pose, dict(zip(names, tlist, strict=True)), tolerance=tol,
+                        orientation_tolerance=otol, max_iterations=max_it, step=stp * sens,
+                        base=base, frozen=frozen, max_chain_length=max_chain_length,
+                        move_root=move_root, pin_feet=pin_feet,
+                        prior_weight=mod.prior_weight(posture))
+        if not res.converged and (restarts or nudges) and move_root is False:
+            # short of the targets (out of reach, or a saddle): dls continues from here
+            more = _solve_checked(skeleton, res.pose, targets, "dls", tol, otol, None, None,
+                                  None, restarts, nudges, seed, base, frozen, max_chain_length,
+                                  move_root, None)
+            if more.position_error < res.position_error or more.converged:
+                res = IKResult(**{**more.__dict__, "method": "natural",
+                                  "iterations": res.iterations + more.iterations})
+        return res
     dtype = pose.rotations.dtype if isinstance(pose.rotations, np.ndarray) else np.float64
     Q, root, off, trans = _pose_arrays(skeleton, pose)
     tf, ti, has_pos, has_ori = _target_arrays(chain, tlist)

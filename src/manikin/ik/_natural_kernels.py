@@ -1,0 +1,437 @@
+"""Compiled loop of the natural whole-body solve (``ik/natural.py``).
+
+It works on the same packed problem as the other solvers (``S``, ``T``, the state ``Q``, ``A``,
+``root``; see ``_kernels``) and reuses their forward kinematics, task errors, Jacobian and
+limit-respecting step. Per iteration, with ``W = diag(1 / stiffness)`` over the DOFs and a
+posture step ``z`` (toward the reference coordinates and an upright root):
+
+    Δ = z + W Jᵀ (J W Jᵀ + λ² I)⁻¹ (e − J z)
+
+the weighted minimum-norm step that reaches the tasks (soft joints move first, stiff ones
+little) plus the posture step projected into the null space of the tasks. ``λ² = μ (E + ε)``
+follows the error as in ``solve_dls``; the posture step fades while the tasks are far from met
+(``_POSTURE_ERROR``); a step that raises ``E + β P`` (task error plus a small
+multiple of the posture cost) is retried with 10× the damping. DOFs pushed into a bound are
+dropped and the step recomputed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..constraints import clamp_angle, project_euler_motion, qaxis, qmul, qrot, wrap_angle
+from ._kernels import (
+    apply_step,
+    check_pose,
+    converged,
+    errors,
+    finish,
+    fk,
+    init_state,
+    jacobian,
+    locked,
+    project_joint,
+    set_from_coords,
+    unpack_static,
+    unpack_targets,
+)
+
+_SWIVEL_FRACTIONS = (1.0, 0.5, 0.0)
+_POSTURE_MERIT = 1e-3  # β: the posture cost's share of the merit that accepts a step
+_POSTURE_ERROR = 5e-5  # E₀: the posture step is scaled by E₀ / (E₀ + E), E = 0.5 |e|² (scaled
+# rows: 1 % of the chain's length in one position): full once the tasks are nearly met, off
+# while they are far (an unreachable target: the pure weighted least squares stretches to it)
+
+
+@nb.njit(cache=True)
+def posture_cost(S, A, WQ, ref, stiff, upright):  # pragma: no cover - compiled
+    """``0.5 Σ k_d (a_d − ref_d)²`` over the DOFs with a reference, plus the root's tilt."""
+    dof_joint, dof_type, dof_k = S[12], S[13], S[14]
+    c = 0.0
+    for d in range(dof_joint.shape[0]):
+        if dof_type[d] == 0 and not math.isnan(ref[d]):
+            r = A[dof_joint[d], dof_k[d]] - ref[d]
+            c += stiff[d] * r * r
+    if upright > 0.0:
+        t = tilt(WQ)
+        c += upright * (t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
+    return 0.5 * c
+
+
+@nb.njit(cache=True)
+def tilt(WQ):  # pragma: no cover - compiled
+    """World rotation vector taking the root's up axis (its local +Y) to the world's +Y."""
+    w, x, y, z = WQ[0, 0], WQ[0, 1], WQ[0, 2], WQ[0, 3]
+    # the root's local +Y in the world
+    ux = 2.0 * (x * y - w * z)
+    uy = 1.0 - 2.0 * (x * x + z * z)
+    uz = 2.0 * (y * z + w * x)
+    # axis u × Y = (-uz, 0, ux), angle acos(uy)
+    ax, az = -uz, ux
+    s = math.sqrt(ax * ax + az * az)
+    ang = math.atan2(s, uy)
+    if s < 1e-12:
+        return (0.0, 0.0, 0.0)
+    return (ang * ax / s, 0.0, ang * az / s)
+
+
+@nb.njit(cache=True)
+def posture_step(S, A, WQ, ref, gain, upright, active, z):  # pragma: no cover - compiled
+    """``z``: each DOF's move toward its reference (a share ``gain`` of the way) and the root's
+    turn toward upright (share ``upright``)."""
+    dof_joint, dof_type, dof_k = S[12], S[13], S[14]
+    t = tilt(WQ) if upright > 0.0 else (0.0, 0.0, 0.0)
+    for d in range(dof_joint.shape[0]):
+        z[d] = 0.0
+        if not active[d]:
+            continue
+        ty = dof_type[d]
+        if ty == 0:
+            if not math.isnan(ref[d]):
+                z[d] = gain * (ref[d] - A[dof_joint[d], dof_k[d]])
+        elif ty == 1 and dof_joint[d] == 0 and upright > 0.0:
+            z[d] = upright * t[dof_k[d]]
+
+
+@nb.njit(cache=True)
+def weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r):  # pragma: no cover
+    """``delta = z + W Jᵀ (J W Jᵀ + λ² I)⁻¹ (e − J z)`` over the active DOFs."""
+    m, n = Jm.shape
+    for a in range(m):
+        s = ev[a]
+        for d in range(n):
+            if active[d]:
+                s -= Jm[a, d] * z[d]
+        r[a] = s
+    for a in range(m):
+        for b in range(a + 1):
+            s = 0.0
+            for d in range(n):
+                if active[d]:
+                    s += Jm[a, d] * winv[d] * Jm[b, d]
+            M[a, b] = s
+            M[b, a] = s
+        M[a, a] += lam2
+    # Cholesky (M overwritten), then y = M⁻¹ r
+    for i in range(m):
+        s = M[i, i]
+        for p in range(i):
+            s -= M[i, p] * M[i, p]
+        if s <= 1e-300:
+            s = 1e-300
+        dg = math.sqrt(s)
+        M[i, i] = dg
+        for q in range(i + 1, m):
+            s = M[q, i]
+            for p in range(i):
+                s -= M[q, p] * M[i, p]
+            M[q, i] = s / dg
+    for i in range(m):
+        s = r[i]
+        for p in range(i):
+            s -= M[i, p] * y[p]
+        y[i] = s / M[i, i]
+    for i in range(m - 1, -1, -1):
+        s = y[i]
+        for p in range(i + 1, m):
+            s -= M[p, i] * y[p]
+        y[i] = s / M[i, i]
+    for d in range(n):
+        if not active[d]:
+            delta[d] = 0.0
+            continue
+        s = 0.0
+        for a in range(m):
+            s += Jm[a, d] * y[a]
+        delta[d] = z[d] + winv[d] * s
+
+
+@nb.njit(cache=True)
+def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, gain, upright,
+                  pos_err, ori_err):  # pragma: no cover - compiled
+    """The natural solve from the state ``Q``, ``A``, ``root`` (already projected by
+    ``_kernels.init_state``). ``winv (n,)``: 1 / stiffness per DOF; ``ref (n,)``: reference
+    coordinate per DOF (NaN: none); ``gain``: share of the way to the reference per iteration;
+    ``upright``: the same for the root's tilt (0: none). Runs until the tasks are within
+    tolerance and the posture has settled, or ``max_iter``. Returns ``(iterations, converged)``."""
+    J = Q.shape[0]
+    n = S[12].shape[0]
+    m = T[13][0]
+    E_ = pos_err.shape[0]
+    WQ = np.empty((J, 4))
+    WP = np.empty((J, 3))
+    WQ2 = np.empty((J, 4))
+    WP2 = np.empty((J, 3))
+    Q2 = np.empty((J, 4))
+    A2 = np.empty((J, 3))
+    root2 = np.empty(3)
+    omega = np.empty((J, 3))
+    ev = np.empty(m)
+    ev2 = np.empty(m)
+    pe2 = np.empty(E_)
+    oe2 = np.empty(E_)
+    Jm = np.empty((m, n))
+    M = np.empty((m, m))
+    y = np.empty(m)
+    r = np.empty(m)
+    z = np.empty(n)
+    delta = np.empty(n)
+    work = np.empty(6)
+    active = np.ones(n, np.bool_)
+    stiff = np.empty(n)
+    for d in range(n):
+        stiff[d] = 1.0 / winv[d] if winv[d] > 0.0 else 0.0
+    fk(S[0], off, Q, root, WQ, WP)
+    E = errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    P = posture_cost(S, A, WQ, ref, stiff, upright)
+    mu = 1e-3
+    it = 0
+    conv = converged(T, pos_err, ori_err, tol, otol)
+    fails = 0
+    settle = 1e-3 * step
+    while it < max_iter:
+        it += 1
+        jacobian(S, T, WQ, WP, A, Jm)
+        lam2 = mu * (E + 1e-9)
+        for d in range(n):
+            active[d] = winv[d] > 0.0
+        share = _POSTURE_ERROR / (_POSTURE_ERROR + E)
+        for _ in range(3):
+            posture_step(S, A, WQ, ref, gain * share, upright * share, active, z)
+            weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r)
+            again = False
+            for d in range(n):
+                if active[d] and locked(d, S, A, delta[d]):
+                    active[d] = False
+                    again = True
+            if not again:
+                break
+        big = 0.0
+        for d in range(n):
+            big = max(big, abs(delta[d]))
+        if big > step:
+            for d in range(n):
+                delta[d] *= step / big
+            big = step
+        Q2[:] = Q
+        A2[:] = A
+        root2[:] = root
+        apply_step(S, WQ, Q2, A2, root2, delta, omega, work)
+        fk(S[0], off, Q2, root2, WQ2, WP2)
+        E2 = errors(S, T, WQ2, WP2, ev2, pe2, oe2)
+        P2 = posture_cost(S, A2, WQ2, ref, stiff, upright)
+        if E2 + _POSTURE_MERIT * P2 <= E + _POSTURE_MERIT * P:
+            Q[:] = Q2
+            A[:] = A2
+            root[:] = root2
+            WQ, WQ2 = WQ2, WQ
+            WP, WP2 = WP2, WP
+            ev, ev2 = ev2, ev
+            pos_err[:] = pe2
+            ori_err[:] = oe2
+            E = E2
+            P = P2
+            mu = max(mu * 0.3, 1e-6)
+            conv = converged(T, pos_err, ori_err, tol, otol)
+            fails = 0
+            if conv and big < settle:
+                break
+        else:
+            mu *= 10.0
+            fails += 1
+            if fails >= 8:
+                break
+    return it, conv
+
+
+@nb.njit(cache=True)
+def natural_all(sf, si, tf, ti, off, Q, A, root, fparams, max_iter, winv, prior, limbs,
+                limb_targets, limb_poles, limb_use_pole, pos_err, ori_err, positions, at_limit):
+    # pragma: no cover - compiled
+    """The natural solve after argument checks, in one call. ``fparams``: ``tolerance,
+    orientation tolerance, step, posture gain, upright gain, limit margin, prior weight``.
+    The posture reference of each Euler DOF is its start value moved a share ``prior weight``
+    toward ``prior (n,)`` (NaN: the start value; inf: no posture term). Returns
+    ``(status, iterations, converged)``; status < 0: a bad pose (as ``_kernels.check_pose``).
+    ``limbs (L, 3)``: two-bone chains solved first toward ``limb_targets (L, 3)`` (poles
+    ``limb_poles (L, 3)`` where ``limb_use_pole``), after the posture reference is taken from
+    the start pose."""
+    S = unpack_static(sf, si)
+    T = unpack_targets(tf, ti)
+    status = check_pose(Q, root, off)
+    if status < 0:
+        return status, 0, False
+    init_state(S, Q, A, at_limit)
+    n = S[12].shape[0]
+    ref = np.full(n, np.nan)
+    w = fparams[6]
+    for d in range(n):
+        if S[13][d] == 0:
+            a = A[S[12][d], S[14][d]]
+            if math.isinf(prior[d]):
+                continue  # no posture term on this DOF
+            ref[d] = a if math.isnan(prior[d]) else a + w * (prior[d] - a)
+    if limbs.shape[0]:
+        J = Q.shape[0]
+        limbs_first(S, off, Q, A, root, limbs, limb_targets, limb_poles, limb_use_pole,
+                    np.empty((J, 4)), np.empty((J, 3)), np.empty(6))
+    it, conv = solve_natural(S, T, off, Q, A, root, fparams[0], fparams[1], max_iter, fparams[2],
+                             winv, ref, fparams[3], fparams[4], pos_err, ori_err)
+    finish(S, T, off, Q, A, root, fparams[5], pos_err, ori_err, positions, at_limit)
+    return 0, it, conv
+
+
+# ---- analytic two-bone limbs (the start of the solve; ``ik/two_bone.py`` is the batched API) --
+
+@nb.njit(cache=True)
+def set_joint(j, S, Q, A, qw, qx, qy, qz, work):  # pragma: no cover - compiled
+    """Set moved joint ``j``'s local rotation to ``q``, projected onto its limits."""
+    rest = S[1]
+    if S[2][j] == 1:
+        m = qmul(rest[j, 0], -rest[j, 1], -rest[j, 2], -rest[j, 3], qw, qx, qy, qz)
+        n = S[5][j]
+        mm, _ = project_euler_motion(m[0], m[1], m[2], m[3], S[4][j], n, S[6][j], S[7][j],
+                                     work)
+        for k in range(n):
+            A[j, k] = work[k]
+        set_from_coords(j, S, Q, A)
+    else:
+        Q[j, 0], Q[j, 1], Q[j, 2], Q[j, 3] = qw, qx, qy, qz
+        project_joint(j, S, Q, A, work)
+
+
+@nb.njit(cache=True)
+def rotation_between(ax, ay, az, bx, by, bz):  # pragma: no cover - compiled
+    """The smallest rotation taking unit ``a`` to unit ``b``."""
+    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    s = math.sqrt(cx * cx + cy * cy + cz * cz)
+    c = ax * bx + ay * by + az * bz
+    if s < 1e-12:
+        if c > 0.0:
+            return (1.0, 0.0, 0.0, 0.0)
+        # opposite: half a turn about any axis perpendicular to a
+        px, py, pz = (0.0, -az, ay) if abs(ax) < 0.9 else (az, 0.0, -ax)
+        n = math.sqrt(px * px + py * py + pz * pz)
+        return (0.0, px / n, py / n, pz / n)
+    return qaxis(cx / s, cy / s, cz / s, math.atan2(s, c))
+
+
+@nb.njit(cache=True)
+def two_bone(S, off, Q, A, WQ, WP, u, m, e, tgt, pole, use_pole, work):
+    # pragma: no cover - compiled
+    """Bend hinge ``m`` and turn joint ``u`` so that joint ``e`` reaches ``tgt`` (its middle
+    joint toward ``pole`` when ``use_pole``), inside the limits (the algorithm of
+    ``ik/two_bone.py``). ``WQ``, ``WP``: forward kinematics of the state (stale afterwards).
+    Returns the distance left from ``e`` to ``tgt``."""
+    rest, axes, lower, upper = S[1], S[4], S[6], S[7]
+    nx, ny, nz = axes[m, 0, 0], axes[m, 0, 1], axes[m, 0, 2]
+    rm = rest[m]
+    au = qrot(rm[0], -rm[1], -rm[2], -rm[3], -off[m, 0], -off[m, 1], -off[m, 2])
+    vx, vy, vz = off[e, 0], off[e, 1], off[e, 2]
+    an = au[0] * nx + au[1] * ny + au[2] * nz
+    vn = vx * nx + vy * ny + vz * nz
+    upx, upy, upz = au[0] - an * nx, au[1] - an * ny, au[2] - an * nz
+    vpx, vpy, vpz = vx - vn * nx, vy - vn * ny, vz - vn * nz
+    B = upx * vpx + upy * vpy + upz * vpz
+    cx, cy, cz = ny * vz - nz * vy, nz * vx - nx * vz, nx * vy - ny * vx
+    C = au[0] * cx + au[1] * cy + au[2] * cz
+    R = math.sqrt(B * B + C * C)
+    phi = math.atan2(C, B)
+    L1s = off[m, 0] ** 2 + off[m, 1] ** 2 + off[m, 2] ** 2
+    L2s = vx * vx + vy * vy + vz * vz
+    ax_, ay_, az_ = WP[u, 0], WP[u, 1], WP[u, 2]
+    dx, dy, dz = tgt[0] - ax_, tgt[1] - ay_, tgt[2] - az_
+    D = math.sqrt(dx * dx + dy * dy + dz * dz)
+    ratio = (0.5 * (L1s + L2s - D * D) - an * vn) / max(R, 1e-300)
+    ratio = max(-1.0, min(1.0, ratio))
+    dl = math.acos(ratio)
+    lo, hi = lower[m, 0], upper[m, 0]
+    mid = 0.5 * (lo + hi) if (math.isfinite(lo) and math.isfinite(hi)) else 0.0
+    cur = A[m, 0]
+    best = 0.0
+    best_cost = math.inf
+    for c in (phi + dl, phi - dl):
+        c = mid + wrap_angle(c - mid)
+        cl = clamp_angle(c, lo, hi)
+        cost = 1e3 * abs(wrap_angle(cl - c)) + abs(cl - cur)
+        if cost < best_cost:
+            best_cost = cost
+            best = cl
+    A[m, 0] = best
+    set_from_coords(m, S, Q, A)
+    # point the chain at the target
+    pl = qrot(Q[m, 0], Q[m, 1], Q[m, 2], Q[m, 3], vx, vy, vz)
+    plx, ply, plz = off[m, 0] + pl[0], off[m, 1] + pl[1], off[m, 2] + pl[2]
+    wu = (WQ[u, 0], WQ[u, 1], WQ[u, 2], WQ[u, 3])
+    now = qrot(wu[0], wu[1], wu[2], wu[3], plx, ply, plz)
+    nn = math.sqrt(now[0] ** 2 + now[1] ** 2 + now[2] ** 2)
+    if D < 1e-12 or nn < 1e-12:
+        return D
+    dx, dy, dz = dx / D, dy / D, dz / D
+    r1 = rotation_between(now[0] / nn, now[1] / nn, now[2] / nn, dx, dy, dz)
+    wu = qmul(r1[0], r1[1], r1[2], r1[3], wu[0], wu[1], wu[2], wu[3])
+    psi = 0.0
+    if use_pole:
+        k = qrot(wu[0], wu[1], wu[2], wu[3], off[m, 0], off[m, 1], off[m, 2])
+        s = k[0] * dx + k[1] * dy + k[2] * dz
+        kx, ky, kz = k[0] - s * dx, k[1] - s * dy, k[2] - s * dz
+        if kx * kx + ky * ky + kz * kz < 1e-6 * L1s:
+            # straight: the side the middle joint goes to when it bends
+            sign = 1.0 if (best > 0.0 or (best == 0.0 and mid >= 0.0)) else -1.0
+            f = qmul(wu[0], wu[1], wu[2], wu[3], rm[0], rm[1], rm[2], rm[3])
+            nw = qrot(f[0], f[1], f[2], f[3], nx, ny, nz)
+            kx = sign * (dy * nw[2] - dz * nw[1])
+            ky = sign * (dz * nw[0] - dx * nw[2])
+            kz = sign * (dx * nw[1] - dy * nw[0])
+        px, py, pz = pole[0] - ax_, pole[1] - ay_, pole[2] - az_
+        s = px * dx + py * dy + pz * dz
+        px, py, pz = px - s * dx, py - s * dy, pz - s * dz
+        if px * px + py * py + pz * pz > 1e-24:
+            crx, cry, crz = ky * pz - kz * py, kz * px - kx * pz, kx * py - ky * px
+            psi = math.atan2(dx * crx + dy * cry + dz * crz, kx * px + ky * py + kz * pz)
+    p = S[0][u]
+    if p >= 0:
+        pw, pxq, pyq, pzq = WQ[p, 0], WQ[p, 1], WQ[p, 2], WQ[p, 3]
+    else:
+        pw, pxq, pyq, pzq = 1.0, 0.0, 0.0, 0.0
+    q0 = (Q[u, 0], Q[u, 1], Q[u, 2], Q[u, 3])
+    a0 = (A[u, 0], A[u, 1], A[u, 2])
+    best_err = math.inf
+    best_f = 0.0
+    for i in range(len(_SWIVEL_FRACTIONS)):
+        frac = _SWIVEL_FRACTIONS[i] if use_pole else 0.0
+        r = qaxis(dx, dy, dz, frac * psi)
+        wf = qmul(r[0], r[1], r[2], r[3], wu[0], wu[1], wu[2], wu[3])
+        loc = qmul(pw, -pxq, -pyq, -pzq, wf[0], wf[1], wf[2], wf[3])
+        Q[u, 0], Q[u, 1], Q[u, 2], Q[u, 3] = q0[0], q0[1], q0[2], q0[3]
+        A[u, 0], A[u, 1], A[u, 2] = a0[0], a0[1], a0[2]
+        set_joint(u, S, Q, A, loc[0], loc[1], loc[2], loc[3], work)
+        wup = qmul(pw, pxq, pyq, pzq, Q[u, 0], Q[u, 1], Q[u, 2], Q[u, 3])
+        end = qrot(wup[0], wup[1], wup[2], wup[3], plx, ply, plz)
+        ex, ey, ez = ax_ + end[0] - tgt[0], ay_ + end[1] - tgt[1], az_ + end[2] - tgt[2]
+        err = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if err < best_err - 1e-9:
+            best_err = err
+            best_f = frac
+        if err <= 1e-6 * math.sqrt(L1s) or not use_pole:
+            return err
+    # none reached: the best swivel share
+    r = qaxis(dx, dy, dz, best_f * psi)
+    wf = qmul(r[0], r[1], r[2], r[3], wu[0], wu[1], wu[2], wu[3])
+    loc = qmul(pw, -pxq, -pyq, -pzq, wf[0], wf[1], wf[2], wf[3])
+    set_joint(u, S, Q, A, loc[0], loc[1], loc[2], loc[3], work)
+    return best_err
+
+
+@nb.njit(cache=True)
+def limbs_first(S, off, Q, A, root, limbs, targets, poles, use_pole, WQ, WP, work):
+    # pragma: no cover - compiled
+    """Two-bone solve of each limb ``limbs[i] = (upper, middle, end)`` toward ``targets[i]``,
+    in order (forward kinematics refreshed between limbs)."""
+    for i in range(limbs.shape[0]):
+        fk(S[0], off, Q, root, WQ, WP)
+        two_bone(S, off, Q, A, WQ, WP, limbs[i, 0], limbs[i, 1], limbs[i, 2], targets[i],
+                 poles[i], use_pole[i], work)
