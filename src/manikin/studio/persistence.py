@@ -361,8 +361,8 @@ def read_journal(path: Path, generation: int) -> Journal:
         crc, _, body = line.partition(b" ")
         try:
             ok = len(crc) == 8 and int(crc, 16) == zlib.crc32(body)
-            obj = json.loads(body) if ok else None
-        except ValueError:
+            obj = json.loads(body, parse_constant=_not_json) if ok else None
+        except (ValueError, RecursionError):
             ok, obj = False, None
         if not ok or not isinstance(obj, dict):
             dropped = len(lines) - 1 - n
@@ -377,6 +377,10 @@ def read_journal(path: Path, generation: int) -> Journal:
     if lines[-1]:
         dropped += 1
     return Journal(records, offset, header is not None, dropped)
+
+
+def _not_json(name: str):
+    raise ValueError(f"{name} is not JSON")
 
 
 def replay(doc: dict, records: list, path: Path) -> None:
