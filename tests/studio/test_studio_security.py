@@ -328,7 +328,8 @@ def test_a_gzip_bomb_is_measured_by_what_it_expands_to(studio):
         wait_for(lambda: "bomb.wrl" in session.exchange_md.content, what="the refusal")
         assert "expands to more than the 64 MB" in session.exchange_md.content
         assert len(studio.state) == 0
-        assert session.upload_btn.value is None  # the upload's bytes are let go
+        wait_for(lambda: session.upload_btn.value is None,  # the upload's bytes are let go
+                 what="the upload button to drop its bytes")
         still_responsive(studio)
     finally:
         c.close()
