@@ -9,7 +9,7 @@ import sys
 from .errors import ManikinError
 
 # sub-command modules, in the order ``manikin --help`` lists them
-COMMANDS = ("info", "positions", "convert", "study", "studio", "batch")
+COMMANDS = ("info", "positions", "convert", "retarget", "study", "studio", "batch")
 
 
 def build_parser() -> argparse.ArgumentParser:

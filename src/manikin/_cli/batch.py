@@ -1,8 +1,8 @@
 """``manikin batch JOB INPUTS... --out DIR``: run a job over a corpus of clips.
 
 JOB is ``positions`` (world joint positions, one .npz per clip, and summary.csv), ``convert``
-(``--to FORMAT``), ``fit`` (retarget to the H-Anim humanoid by IK: a BVH and a residual CSV per
-clip) or ``stats`` (joint-angle ranges against human ranges of motion). INPUTS are files,
+(``--to FORMAT``), ``fit`` (retarget to the H-Anim humanoid by segment directions with planted
+feet, ``manikin.retarget``: a BVH and a residual CSV per clip) or ``stats`` (joint-angle ranges against human ranges of motion). INPUTS are files,
 folders or globs. The job runs on a local Dask cluster of ``--workers`` processes (default: the
 machine's cores; 0 runs in this process), or on the cluster of ``--scheduler tcp://host:port``.
 A rerun skips clips whose outputs are complete; clips that fail are listed in failures.csv and
@@ -56,7 +56,7 @@ def add_parser(subparsers) -> None:
                    help="convert: output format (bvh, x3d, x3dv, wrl, gltf, glb)")
     p.add_argument("--map", default=None, metavar="FILE",
                    help="fit/stats: joint-name map, a JSON file or a preset (cmu, cmu-max, "
-                        "lafan1, mixamo); default: the preset matching most joints")
+                        "lafan1, mixamo); default for fit: automatic from names and topology")
     p.add_argument("--scale", type=_positive, default=None,
                    help="fit: metres per file unit; convert: multiply lengths by it "
                         "(default for fit: estimated from the figure's size)")
@@ -64,9 +64,14 @@ def add_parser(subparsers) -> None:
                    help="up axis of the input (default Y)")
     p.add_argument("--stature", type=_positive, default=None,
                    help="fit: stature of the humanoid in metres (default: the capture's)")
-    p.add_argument("--targets", choices=("positions", "directions"), default=None,
-                   help="fit: aim each joint at the captured position (default) or at the "
-                        "captured bone directions with the humanoid's bone lengths")
+    p.add_argument("--proportions", choices=("target", "capture"), default=None,
+                   help="fit: the humanoid's own bone lengths (default) or the capture's")
+    p.add_argument("--keep", choices=("hands",), default=None,
+                   help="fit: also hold the wrists at the capture's world positions")
+    p.add_argument("--no-limits", action="store_true",
+                   help="fit: let the humanoid leave its joint limits (closer directions)")
+    p.add_argument("--no-contacts", action="store_true",
+                   help="fit: do not pin the feet the capture plants")
     p.add_argument("--no-resume", action="store_true",
                    help="redo every clip, even those whose outputs are complete")
     p.set_defaults(func=run)
@@ -83,12 +88,21 @@ def run(args) -> int:
         options.update(to=args.to, scale=args.scale, up=(args.up or "Y").upper())
     elif args.to:
         raise ManikinError("--to applies to the convert job only")
-    if args.job in ("fit", "stats"):
+    fit_only = (args.proportions, args.keep, args.no_limits, args.no_contacts)
+    if args.job == "fit":
         options.update(map=args.map, scale=args.scale,
                        up=None if args.up is None else args.up.upper(), stature=args.stature,
-                       targets=args.targets)
-    elif args.map or args.stature or args.targets:
-        raise ManikinError("--map, --stature and --targets apply to the fit and stats jobs only")
+                       proportions=args.proportions or "target",
+                       keep=(args.keep,) if args.keep else (), limits=not args.no_limits,
+                       contacts=not args.no_contacts)
+    elif any(fit_only):
+        raise ManikinError("--proportions, --keep, --no-limits and --no-contacts apply to the "
+                           "fit job only")
+    if args.job == "stats":
+        options.update(map=args.map, scale=args.scale,
+                       up=None if args.up is None else args.up.upper(), stature=args.stature)
+    elif args.job != "fit" and (args.map or args.stature):
+        raise ManikinError("--map and --stature apply to the fit and stats jobs only")
     if args.job == "positions" and (args.scale or args.up):
         raise ManikinError("positions are written in the file's own units and axes; "
                            "--scale and --up do not apply")

@@ -15,7 +15,10 @@ Outputs per clip (``<key>`` below; see ``docs/batch.md``):
   root; an end site's parent is its joint), ``end_site (N,)`` bool, ``frame_time ()`` seconds.
 - ``convert``: ``<key>.<format>``.
 - ``fit``: ``<key>.fit.bvh`` (the H-Anim humanoid, metres, +Y up) and ``<key>.fit_errors.csv``
-  (one row per frame: ``frame``, ``time``, then the residual in metres of every fitted joint).
+  (one row per frame: ``frame``, ``time``; then per mapped H-Anim joint, named after it, the
+  metres from the fitted joint to the capture's joint scaled about its hips by the leg-length
+  ratio; then ``dir:<segment>[:l|:r]``, the degrees between the capture's and the humanoid's
+  segment; then ``contact:l`` / ``contact:r``, 1 where the capture plants that foot).
 - ``stats``: ``<key>.stats.csv`` (one row per joint and axis: range used, limits, frames outside;
   ``method`` ``euler`` for clips on an H-Anim skeleton, ``geometry`` for other captures).
 """
@@ -43,7 +46,8 @@ SUMMARY_COLUMNS = {
     "positions": ("clip", "joints", "end_sites", "frames", "frame_time", "duration", "height"),
     "convert": ("clip", "output", "joints", "frames", "frame_time", "duration"),
     "fit": ("clip", "output", "frames", "name_map", "targets", "scale", "units", "stature",
-            "up", "mean_error", "max_error", "worst_joint", "converged_frames"),
+            "up", "mean_error", "max_error", "worst_joint", "converged_frames",
+            "direction_mean_deg", "direction_p95_deg", "sliding_cm", "contact_frames"),
     "stats": ("clip", "frames", "source", "joints", "axes", "axes_outside", "worst_joint",
               "worst_axis", "worst_fraction", "method"),
 }
@@ -164,30 +168,45 @@ def convert_clip(path, out_dir, key: str, to: str = "bvh", scale: float | None =
 
 
 def fit_clip(path, out_dir, key: str, map=None, scale: float | None = None,  # noqa: A002
-             up: str | None = None, stature: float | None = None,
-             targets: str = "positions") -> dict:
+             up: str | None = None, stature: float | None = None, limits: bool = True,
+             proportions: str = "target", keep=(), contacts: bool = True) -> dict:
     """Retarget to the H-Anim humanoid: ``<key>.fit.bvh`` and ``<key>.fit_errors.csv``."""
     from ..io.bvh import format_bvh
+    from ..retarget.quality import foot_contact_quality
     from .fit import fit_motion
 
     m = _load(path)
-    r = fit_motion(m, map, scale=scale, up=up, stature=stature, targets_mode=targets)
+    r = fit_motion(m, map, scale=scale, up=up, stature=stature, limits=limits,
+                   proportions=proportions, keep=tuple(keep or ()), contacts=contacts)
     bvh = Path(out_dir) / f"{key}.fit.bvh"
     atomic_write_text(bvh, format_bvh(r.motion))
-    cols = ("frame", "time") + r.targets
+    dir_cols = []
+    for seg, v in r.directions.items():
+        sides = ("",) if v.shape[1] == 1 else (":l", ":r")
+        dir_cols += [(f"dir:{seg}{s}", v[:, k]) for k, s in enumerate(sides)]
+    cols = ("frame", "time") + r.targets + tuple(c for c, _ in dir_cols) + ("contact:l",
+                                                                            "contact:r")
     rows = []
     for f in range(r.errors.shape[0]):
         row = {"frame": f, "time": f * m.frame_time}
         row.update(zip(r.targets, r.errors[f].tolist(), strict=True))
+        row.update({c: float(v[f]) for c, v in dir_cols})
+        row.update({f"contact:{s}": int(r.retarget.contacts[s][f]) for s in "lr"})
         rows.append(row)
     err = Path(out_dir) / f"{key}.fit_errors.csv"
     atomic_write_text(err, csv_text(cols, rows))
     mean = r.errors.mean(axis=0)
+    allv = np.concatenate([v.ravel() for v in r.directions.values()])
+    feet = foot_contact_quality(r.retarget)
     return {"clip": key, "output": bvh.name, "frames": m.n_frames, "name_map": r.name_map,
             "targets": len(r.targets), "scale": r.scale, "units": r.units,
             "stature": r.stature, "up": r.up, "mean_error": float(r.errors.mean()),
             "max_error": float(r.errors.max()), "worst_joint": r.targets[int(np.argmax(mean))],
-            "converged_frames": int(r.converged.sum()), "_outputs": [bvh.name, err.name]}
+            "converged_frames": int(r.converged.sum()),
+            "direction_mean_deg": float(allv.mean()),
+            "direction_p95_deg": float(np.percentile(allv, 95)),
+            "sliding_cm": feet["sliding_cm"], "contact_frames": feet["contact_frames"],
+            "_outputs": [bvh.name, err.name]}
 
 
 def _hanim_rotations(motion):
@@ -259,8 +278,7 @@ def joint_angle_stats(model, rotations, joints, key: str) -> list[dict]:
 
 
 def stats_clip(path, out_dir, key: str, map=None, scale: float | None = None,  # noqa: A002
-               up: str | None = None, stature: float | None = None,
-               targets: str = "directions") -> dict:
+               up: str | None = None, stature: float | None = None) -> dict:
     """Ergonomics screen: ``<key>.stats.csv``.
 
     An H-Anim clip (a fitted clip, an X3D file) is measured as it is: each joint's Euler angles
@@ -269,8 +287,8 @@ def stats_clip(path, out_dir, key: str, map=None, scale: float | None = None,  #
     hip and shoulder flexion and abduction in the pelvis and thorax frames, trunk flexion,
     lateral bend and rotation, neck flexion and bend, against the LOA1 humanoid's limits of the
     corresponding joint and axis. ``map`` finds the capture joints and ``up`` says which way
-    is up; ``scale``, ``stature`` and ``targets`` are accepted for the command line's sake
-    (angles need no units and no fit) and ignored.
+    is up; ``scale`` and ``stature`` are accepted for the command line's sake (angles need no
+    units and no fit) and ignored.
     """
     m = _load(path)
     got = _hanim_rotations(m)

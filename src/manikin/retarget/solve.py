@@ -307,14 +307,15 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
     foot_roles = [r for r in ("ankle", "toe", "toe_tip", "heel")]
     fr_s = [f"{s}_{r}" for s in "lr" for r in foot_roles if f"{s}_{r}" in roles_s]
     fr_t = [f"{s}_{r}" for s in "lr" for r in foot_roles if f"{s}_{r}" in tp]
-    h_rest_s = {r: float(rest_s[roles_s[r]] @ up_t) for r in fr_s}
-    floor_rest_s = min(h_rest_s.values())
-    rh_s = {r: h - floor_rest_s for r, h in h_rest_s.items()}
+    # each capture foot point's standing height: its low percentile over the clip (a rig's
+    # rest pose may hold the feet otherwise than it stands on them)
+    ground = {r: float(np.percentile(P[:, roles_s[r]] @ up_t, 5)) for r in fr_s}
+    floor_s = min(ground.values())
+    rh_s = {r: g - floor_s for r, g in ground.items()}
+    floor_rest_s = float(min(rest_s[roles_s[r]] @ up_t for r in fr_s))
     h_rest_t = {r: float(tp[r] @ up_t) for r in fr_t}
     floor_rest_t = min(h_rest_t.values())
     rh_t = {r: h - floor_rest_t for r, h in h_rest_t.items()}
-    per_frame = np.min(np.stack([P[:, roles_s[r]] @ up_t - rh_s[r] for r in fr_s]), axis=0)
-    floor_s = float(np.percentile(per_frame, 2))
     H_s = 0.5 * (P[:, roles_s["l_hip"]] + P[:, roles_s["r_hip"]])
     hc_rest_s = float(0.5 * (rest_s[roles_s["l_hip"]] + rest_s[roles_s["r_hip"]]) @ up_t
                       - floor_rest_s)
@@ -354,7 +355,13 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
 
     rotations = solver.L
     wp = wp + root[:, None, :]
-    roles = [r for r in trig.points if r in roles_s]
+    roles, seen = [], []
+    order = [r for r in trig.points if r != "chest"] + ["chest"] * ("chest" in trig.points)
+    for r in order:  # one role per target point (H-Anim's vt1 is chest and neck base)
+        if r in roles_s and not any(trig.points[r][0] == trig.points[o][0] and np.allclose(
+                trig.points[r][1], trig.points[o][1]) for o in seen):
+            roles.append(r)
+            seen.append(r)
     positions = np.stack([_point_positions(wr, wp, trig.points[r]) for r in roles], axis=1)
     idx = [roles_s[r] for r in roles]
     reference = H_t[:, None, :] + ratio * (P[:, idx] - H_s[:, None, :])
