@@ -135,10 +135,13 @@ def normalise(name: str) -> Name:
 def family_of(names) -> str:
     """The rig family whose characteristic names the skeleton shares most (``"unknown"`` when
     fewer than three match)."""
-    have = {str(n).rsplit(":", 1)[-1].lower() for n in names}
+    names = [str(n) for n in names]
+    if any(n.lower().startswith("mixamorig") for n in names):
+        return "Mixamo"
+    have = {normalise(n) for n in names}
     best, score = "unknown", 2
     for fam, typical in RIG_FAMILIES.items():
-        s = sum(t.rsplit(":", 1)[-1].lower() in have for t in typical)
+        s = sum(normalise(t) in have for t in typical)
         if s > score:
             best, score = fam, s
     return best
