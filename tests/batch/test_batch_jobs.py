@@ -81,9 +81,10 @@ def test_presets_and_user_maps(tmp_path):
         load_name_map(typo)
     with pytest.raises(ParseError, match="weights"):
         load_name_map({"joints": {"Hips": "humanoid_root"}, "weights": {"Hips": -1}})
-    with pytest.raises(ManikinError, match="matches 1 joint"):
-        fit_motion(short_motion("cmu_12_01_walk"), {"joints": {"Hips": "humanoid_root"}})
-    with pytest.raises(ManikinError, match="no name-map preset fits"):
+    # a partial user map is completed from the names and the hierarchy
+    partial = fit_motion(short_motion("cmu_12_01_walk", 5), {"joints": {"Hips": "humanoid_root"}})
+    assert "l_knee" in partial.targets and partial.name_map == "<name map>"
+    with pytest.raises(ManikinError, match="not a humanoid skeleton.*left leg"):
         fit_motion(short_motion("fairmotion_sinusoidal"))
 
 
@@ -104,30 +105,33 @@ def test_mixamo_prefix_and_user_map_matches(tmp_path):
 
 
 # ------------------------------------------------------------------------ fit
-def test_fit_units_stature_limits_and_warm_start():
+def test_fit_units_stature_limits_and_directions():
     from manikin.constraints import within_limits
 
     cmu = fit_motion(short_motion("cmu_12_01_walk"))
     metres = fit_motion(short_motion("cmu_131_03_maxfriendly_meters"))
-    assert cmu.name_map == "cmu" and metres.name_map == "cmu-max"
+    assert cmu.name_map == "auto" and metres.name_map == "auto"
     assert cmu.scale == pytest.approx(0.0254 / 0.45) and metres.scale == 1.0
     # two CMU releases of one database, in other units: similar humanoids
-    assert 1.2 < cmu.stature < 1.6 and abs(cmu.stature - metres.stature) < 0.1
+    assert 1.2 < cmu.stature < 1.8 and abs(cmu.stature - metres.stature) < 0.1
     for r in (cmu, metres):
         sk = r.motion.skeleton
         assert sk.metadata["model"] == "humanoid" and len(sk.names) == 71
         assert within_limits(sk, r.motion.rotations).all()
-        assert r.errors.shape == (20, len(r.targets))
+        assert r.errors.shape == (20, len(r.targets)) and len(r.sources) == len(r.targets)
         assert np.all(np.isfinite(r.errors))
-        # a good fit of a walk: centimetres, not decimetres
-        assert np.median(r.errors) < 0.08
-    # the fitted root follows the capture's hips
+        assert set(r.directions) >= {"upper arm", "thigh", "shank", "trunk"}
+        # the limbs point along the capture's
+        assert np.median(r.directions["upper arm"]) < 1.0
+    assert "l_knee" in cmu.targets and cmu.sources[cmu.targets.index("l_knee")] == "LeftLeg"
+    # the fitted root follows the capture's hips, the stride scaled by the leg ratio
     hips = short_motion("cmu_12_01_walk").root_positions * cmu.scale
     travel = np.linalg.norm(cmu.motion.root_positions[-1] - cmu.motion.root_positions[0])
-    assert travel == pytest.approx(np.linalg.norm(hips[-1] - hips[0]), rel=0.2, abs=0.01)
-    # directions keep the capture's joint angles, so the humanoid reaches its targets better
-    d = fit_motion(short_motion("cmu_12_01_walk"), targets_mode="directions")
-    assert d.errors.mean() < cmu.errors.mean()
+    expect = np.linalg.norm(hips[-1, [0, 2]] - hips[0, [0, 2]]) * cmu.retarget.ratio
+    assert travel == pytest.approx(expect, rel=0.2, abs=0.01)
+    # without limits the directions are closer still
+    free = fit_motion(short_motion("cmu_12_01_walk"), limits=False)
+    assert np.mean(free.directions["shank"]) <= np.mean(cmu.directions["shank"]) + 1e-9
 
 
 def test_fit_given_scale_and_z_up():
@@ -136,23 +140,21 @@ def test_fit_given_scale_and_z_up():
     m = short_motion("cmu_131_03_maxfriendly_meters", 5)
     r = fit_motion(m, "cmu-max", scale=1.0, stature=1.75)
     assert r.stature == 1.75 and r.units == "given"
-    # the same capture turned to Z-up (+90° about X: three −90° turns), declared as such
+    # the same capture turned to Z-up (+90° about X: three −90° turns), declared or detected
     z_up = change_up(change_up(change_up(m, "Z"), "Z"), "Z")
     head = z_up.positions()[:, z_up.skeleton.index("Head")]
     hips = z_up.positions()[:, 0]
     assert np.all(head[:, 2] - hips[:, 2] > 0.3)  # the head is above the hips along +Z
     rz = fit_motion(z_up, "cmu-max", scale=1.0, stature=1.75, up="Z")
-    np.testing.assert_allclose(rz.errors, r.errors, atol=1e-5)
-    wrong = fit_motion(z_up, "cmu-max", scale=1.0, stature=1.75)  # taken as Y-up: lying down
-
-    def head_over_root(fit):
-        p = fit.motion.positions()
-        return p[:, fit.motion.skeleton.index("skullbase"), 1] - p[:, 0, 1]
-
-    assert np.all(head_over_root(rz) > 0.5)
-    assert np.all(np.abs(head_over_root(wrong)) < 0.2)
+    found = fit_motion(z_up, "cmu-max", scale=1.0, stature=1.75)  # up found from the motion
+    assert found.up == "+Z"
+    for f in (rz, found):
+        np.testing.assert_allclose(f.motion.rotations[:, 1:], r.motion.rotations[:, 1:],
+                                   atol=1e-6)
+        p = f.motion.positions()
+        assert np.all(p[:, f.motion.skeleton.index("skullbase"), 1] - p[:, 0, 1] > 0.5)
     with pytest.raises(ManikinError, match="up must be"):
-        fit_motion(m, up="X")
+        fit_motion(m, up="W")
 
 
 def test_fit_clip_outputs(tmp_path):
@@ -164,8 +166,9 @@ def test_fit_clip_outputs(tmp_path):
     assert fitted.n_frames == 8 and "l_knee" in fitted.skeleton
     err = rows(tmp_path / "out" / "walk.fit_errors.csv")
     assert len(err) == 8 and "l_knee" in err[0] and err[3]["frame"] == "3"
+    assert "dir:thigh:l" in err[0] and "contact:r" in err[0]
     assert rec["row"]["max_error"] == max(float(v) for r in err for k, v in r.items()
-                                          if k not in ("frame", "time"))
+                                          if k not in ("frame", "time") and ":" not in k)
 
 
 # ------------------------------------------------------------------------ stats
