@@ -164,3 +164,25 @@ def test_retarget_command(tmp_path, capsys):
     assert main(["retarget", str(DATA / "bvh" / "fairmotion_sinusoidal.bvh"),
                  str(tmp_path / "x.bvh")]) == 1
     assert "not a humanoid" in capsys.readouterr().err
+
+
+def test_onto_the_cmu_mujoco_humanoid_inside_its_limits():
+    from manikin.constraints import within_limits
+
+    sk = manikin.load_mjcf(DATA / "mjcf" / "cmu_style_humanoid.xml")
+    r = retarget(short("cmu_12_01_walk.bvh"), sk)
+    assert r.target_label.endswith("(preset cmu_humanoid_mjcf)")
+    assert within_limits(sk, r.motion.rotations)[:, 1:].all()
+    s = summary(r)
+    assert s["contact_frames"] > 50 and s["sliding_cm"] <= 0.5
+    assert s["direction_mean_deg"] < 2.0
+
+
+def test_capture_proportions_put_the_joints_on_the_capture():
+    m = short("cmu_12_01_walk.bvh")
+    r = retarget(m, "adult", proportions="capture", contacts=False)
+    err = np.linalg.norm(r.positions - r.reference, axis=-1)
+    assert err.mean() <= 0.005
+    assert r.ratio == pytest.approx(1.0, abs=1e-6)
+    with pytest.raises(ManikinError, match="H-Anim figure"):
+        retarget(m, manikin.load_urdf(H1, floating_base=True), proportions="capture")

@@ -260,6 +260,9 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
             ra, rb = f"{side}_{a}", f"{side}_{b}"
             if ra in roles_s and rb in roles_s and ra in trig.points and rb in trig.points:
                 ia, ib = roles_s[ra], roles_s[rb]
+                if min(np.linalg.norm(rest_s[ib] - rest_s[ia]),
+                       np.linalg.norm(tp[rb] - tp[ra])) < 1e-6:
+                    continue  # a zero-length bone on either side points nowhere
                 segs.append(_Segment(trig.points[ra], trig.points[rb], P[:, ib] - P[:, ia],
                                      rest_s[ib] - rest_s[ia], src_driver(ib), rb))
     driven = {}
@@ -272,6 +275,12 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
             frozen.add(k)
             k = int(tsk.parents[k])
         driven.setdefault(s.B, s)
+    pelvis_joint = trig.points["pelvis"][0]
+    if pelvis_joint not in driven:  # the spine starts on the pelvis: aim the hip line instead
+        il, ir = roles_s["l_hip"], roles_s["r_hip"]
+        driven[pelvis_joint] = _Segment(trig.points["r_hip"], trig.points["l_hip"],
+                                        P[:, il] - P[:, ir], rest_s[il] - rest_s[ir],
+                                        src_joint(roles_s["pelvis"]), "pelvis", pelvis_joint)
     chains = _chains(tsk, driven, frozen)
     # ---- wanted world rotations of every driven body
     wanted = {}
@@ -338,8 +347,9 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
         c, which = detect_contacts(P[:, [roles_s[r] for r in pts]], [rh_s[r] for r in pts],
                                    floor_s, up_t, dt, leg_s)
         contact[side], planted[side], foot_pts[side] = c, which, pts
-    root = root + _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s,
-                                 floor_s, ratio, up_t, dt)[:, None] * up_t
+    dz = _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s,
+                        floor_s, ratio, up_t, dt)[:, None] * up_t
+    root, H_t = root + dz, H_t + dz
     for side in "lr":
         c, which, pts = contact[side], planted[side], foot_pts[side]
         if contacts and c.any() and all(f"{side}_{r}" in trig.points for r in
@@ -455,21 +465,28 @@ def _leg_length_points(tp) -> float:
                           + np.linalg.norm(tp[f"{s}_knee"] - tp[f"{s}_ankle"]) for s in "lr"]))
 
 
-def _axial_segments(trig, wr0, wp0, smap, rest_s, P, src_driver) -> list:
-    """Segments between consecutive target axial points, each aimed along the capture's spine
-    and neck at the same fraction of arc length between shared anchors (pelvis, neck base,
-    head, head top)."""
+def _axial_correspondence(trig, wr0, wp0, smap, rest_s):
+    """The target's axial points (pelvis to head top, one per place) and, for each, where on
+    the capture's spine and neck it sits: ``(i, w)``, the polyline segment and weight at the
+    same fraction of arc length between shared anchors (pelvis, neck base, head, head top),
+    or ``None``; with ``at(c, points)`` evaluating such a place."""
     roles_s = smap.roles
     src_ax = list(smap.axial)
     src_role_at = {r: src_ax.index(i) for r, i in roles_s.items()
                    if r in ("pelvis", "neck_base", "head", "head_top") and i in src_ax}
-    tgt_pts = list(trig.axial_points)
+    tgt_pts = []
+    for p in trig.axial_points:  # of two points in one place keep the deeper: no segment
+        pos = _point_positions(wr0, wp0, p)
+        if tgt_pts and np.linalg.norm(pos - _point_positions(wr0, wp0, tgt_pts[-1])) < 1e-6:
+            tgt_pts[-1] = p
+        else:
+            tgt_pts.append(p)
     tgt_role_at = {}
     for r in ("pelvis", "neck_base", "head", "head_top"):
         if r in trig.points:
-            j, off = trig.points[r]
-            for k, (jj, oo) in enumerate(tgt_pts):
-                if jj == j and np.allclose(oo, off):
+            pos = _point_positions(wr0, wp0, trig.points[r])
+            for k, p in enumerate(tgt_pts):
+                if np.linalg.norm(_point_positions(wr0, wp0, p) - pos) < 1e-6:
                     tgt_role_at.setdefault(r, k)
     anchors = sorted((tgt_role_at[r], src_role_at[r]) for r in tgt_role_at if r in src_role_at)
     s_pts = rest_s[src_ax]
@@ -478,7 +495,7 @@ def _axial_segments(trig, wr0, wp0, smap, rest_s, P, src_driver) -> list:
     t_cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(t_pos, axis=0), axis=1))])
     # the capture point of every target axial point: (i, w) on the capture polyline
     corr = [None] * len(tgt_pts)
-    for (ta, sa), (tb, sb) in zip(anchors, anchors[1:]):
+    for (ta, sa), (tb, sb) in zip(anchors, anchors[1:], strict=False):
         for k in range(ta, tb + 1):
             frac = (t_cum[k] - t_cum[ta]) / max(t_cum[tb] - t_cum[ta], 1e-12)
             s = s_cum[sa] + frac * (s_cum[sb] - s_cum[sa])
@@ -492,6 +509,13 @@ def _axial_segments(trig, wr0, wp0, smap, rest_s, P, src_driver) -> list:
         j = min(i + 1, len(src_ax) - 1)
         return (1 - w) * pts[..., src_ax[i], :] + w * pts[..., src_ax[j], :]
 
+    return tgt_pts, corr, at, src_ax
+
+
+def _axial_segments(trig, wr0, wp0, smap, rest_s, P, src_driver) -> list:
+    """Segments between consecutive target axial points, each aimed along the capture's spine
+    and neck at the corresponding places (``_axial_correspondence``)."""
+    tgt_pts, corr, at, src_ax = _axial_correspondence(trig, wr0, wp0, smap, rest_s)
     segs = []
     last_twist = src_driver(src_ax[1]) if len(src_ax) > 1 else 0
     for k in range(len(tgt_pts) - 1):
@@ -639,7 +663,19 @@ def _personalised(trig, smap, rest_s):
     F_t = _frame(tp["neck_base"] - tp["pelvis"], tp["l_hip"] - tp["r_hip"])
     R_inv = F_t @ F_s.T  # capture rest frame → target rest frame
     # mapped target joints (by role, points without offsets) and their capture rest positions
-    mapped = {}
+    tgt_ax, corr, at, _ = _axial_correspondence(trig, wr0, wp0, smap, rest_s)
+    axial_rest = {}  # joint -> where the capture has it at rest (its own frame)
+    for (j, off), c in zip(tgt_ax, corr, strict=True):
+        if c is not None and not np.any(off):
+            axial_rest[j] = at(c, rest_s)
+    ax_s = list(smap.axial)
+    pelvis_j = trig.points["pelvis"][0]
+    if len(tgt_ax) > 1 and len(ax_s) > 1 and tgt_ax[0][0] == pelvis_j and np.linalg.norm(
+            rest_s[ax_s[1]] - rest_s[ax_s[0]]) < 1e-6:
+        # the capture's spine starts on its pelvis joint (CMU LowerBack): so does the figure's,
+        # and the pelvis is free to turn with the capture's hips
+        axial_rest[tgt_ax[1][0]] = rest_s[ax_s[0]]
+    mapped = {j: p for j, p in axial_rest.items() if j != trig.points["pelvis"][0]}
     for r, (j, off) in trig.points.items():
         if r in roles_s and not np.any(off) and r != "chest":
             mapped[j] = rest_s[roles_s[r]]
@@ -668,9 +704,7 @@ def _personalised(trig, smap, rest_s):
                     chain.append(k)
                 f = np.linalg.norm(v_new) / max(np.linalg.norm(v_t), 1e-12)
                 for k in chain:
-                    shared = sum(1 for m in mapped if _is_ancestor(parents, k, m)) > 1
-                    if not shared:
-                        new_pos[k] = new_pos[a] + f * (wp0[k] - wp0[a])
+                    new_pos[k] = new_pos[a] + f * (wp0[k] - wp0[a])
                 new_pos[j] = new_pos[a] + v_new
                 continue
         if not any(_is_ancestor(parents, j, m) for m in mapped):  # not between mapped joints
@@ -681,21 +715,22 @@ def _personalised(trig, smap, rest_s):
         off = new_pos[j] if p < 0 else quat_apply(quat_conjugate(wr0[p]), new_pos[j] - new_pos[p])
         joints.append(replace(jt, offset=tuple(float(x) for x in off)))
     sites = []
-    for k, s in enumerate(tsk.end_sites):
-        role = next((r for r, i in smap.roles.items() if r in trig.names and
-                     trig.names[r] == s.name), None)
-        off = np.asarray(s.offset, float)
-        if role is not None:
-            parent_role = {"head_top": "head"}.get(role) or role.replace("toe_tip", "toe")
-            j = int(tsk.end_site_parents[k])
-            if parent_role in roles_s and parent_role != role:
-                v_s = rest_s[roles_s[role]] - rest_s[roles_s[parent_role]]
-                base = wp0[j] - tp[parent_role] if parent_role in tp else np.zeros(3)
-                v_t = quat_apply(wr0[j], off) + base
-                v_new = v_t / max(np.linalg.norm(v_t), 1e-12) * np.linalg.norm(v_s)
-                off = quat_apply(quat_conjugate(wr0[j]), v_new - base * (
-                    np.linalg.norm(v_new) / max(np.linalg.norm(v_t), 1e-12)))
-        sites.append(replace(s, offset=tuple(float(x) for x in off)))
+    by_name = {v: r for r, v in trig.names.items()}
+    parent_role = {"head_top": "head", "l_toe_tip": "l_toe", "r_toe_tip": "r_toe",
+                   "l_hand_tip": "l_wrist", "r_hand_tip": "r_wrist"}
+    for k, site in enumerate(tsk.end_sites):
+        j = int(tsk.end_site_parents[k])
+        off = np.asarray(site.offset, float)
+        role = by_name.get(site.name)
+        pr = parent_role.get(role)
+        if role in roles_s and pr in roles_s and pr in trig.points:
+            pj = trig.points[pr][0]
+            v_s = rest_s[roles_s[role]] - rest_s[roles_s[pr]]
+            v_t = wp0[j] + quat_apply(wr0[j], off) - wp0[pj]
+            if np.linalg.norm(v_t) > 1e-9 and np.linalg.norm(v_s) > 1e-9:
+                pos = new_pos[pj] + v_t / np.linalg.norm(v_t) * np.linalg.norm(v_s)
+                off = quat_apply(quat_conjugate(wr0[j]), pos - new_pos[j])
+        sites.append(replace(site, offset=tuple(float(x) for x in off)))
     new = Skeleton(tuple(joints), tuple(sites), tsk.name + "-capture",
                    {**tsk.metadata, "proportions": "capture"})
     return replace(trig, skeleton=new)

@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import ManikinError, ParseError
 from .mapping import REQUIRED, auto_map
 
-PRESETS = ("unitree_h1",)
+PRESETS = ("unitree_h1", "cmu_humanoid_mjcf")
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,19 +91,32 @@ def preset_for(skeleton) -> str | None:
 
 
 def rig_from_preset(skeleton, data: dict, label: str) -> TargetRig:
-    """A ``TargetRig`` from a preset's JSON data (see the module docstring)."""
-    pts = {}
-    names = {}
-    for role, spec in data["points"].items():
-        link, off = (spec, (0.0, 0.0, 0.0)) if isinstance(spec, str) else spec
+    """A ``TargetRig`` from a preset's JSON data (see the module docstring). A point may name a
+    link (joint), an end site (MJCF site) or ``[link, offset]``; ``axial`` lists roles or
+    link/site names."""
+    sites = {n: k for k, n in enumerate(skeleton.end_site_names)}
+
+    def resolve(spec, what):
+        if not isinstance(spec, str):
+            link, off = spec
+        elif spec in sites:
+            k = sites[spec]
+            return ((int(skeleton.end_site_parents[k]),
+                     np.asarray(skeleton.end_site_offsets[k], dtype=np.float64)), spec)
+        else:
+            link, off = spec, (0.0, 0.0, 0.0)
         if link not in skeleton:
-            raise ParseError(f"preset point {role!r}: no link {link!r} in the robot", label)
-        pts[role] = (skeleton.index(link), np.asarray(off, dtype=np.float64))
-        names[role] = link if isinstance(spec, str) else f"{link}+{list(off)}"
+            raise ParseError(f"preset {what}: no link {link!r} in the target", label)
+        name = link if isinstance(spec, str) else f"{link}+{list(off)}"
+        return (skeleton.index(link), np.asarray(off, dtype=np.float64)), name
+
+    pts, names = {}, {}
+    for role, spec in data["points"].items():
+        pts[role], names[role] = resolve(spec, f"point {role!r}")
     missing = [r for r in REQUIRED if r not in pts]
     if missing:
         raise ParseError(f"preset lacks the roles {', '.join(missing)}", label)
-    axial = tuple(pts[r] for r in data["axial"])
+    axial = tuple(pts[r] if r in pts else resolve(r, "axial point")[0] for r in data["axial"])
     up = _up_of(skeleton)
     return TargetRig(skeleton, pts, axial, up, label, names, data.get("name", label))
 
@@ -160,11 +173,8 @@ def _load_target_file(path: Path):
 
         return load_urdf(path, floating_base=True)
     if ext in (".xml", ".mjcf"):
-        try:
-            from ..io.mjcf import load_mjcf
-        except ImportError:  # pragma: no cover - depends on the MJCF reader being present
-            raise ManikinError(f"{path}: MJCF targets need manikin.load_mjcf, which this "
-                               "installation does not have") from None
+        from ..io.mjcf import load_mjcf
+
         return load_mjcf(path)
     from ..io.formats import load
 

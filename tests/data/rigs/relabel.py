@@ -87,7 +87,7 @@ def main():
     for rig, names in RIGS.items():
         assert len(names) == len(CMU), rig
         table = dict(zip(CMU, names, strict=True))
-        out = re.sub(r"^(\s*(?:ROOT|JOINT)\s+)(\S+)", lambda m: m.group(1) + table[m.group(2)],
+        out = re.sub(r"^(\s*(?:ROOT|JOINT)\s+)(\S+)", lambda m, t=table: m.group(1) + t[m.group(2)],
                      head, flags=re.M)
         body = f"MOTION\nFrames: {FRAMES}\n{lines[1]}\n" + "\n".join(frames) + "\n"
         (HERE / f"{rig}_walk.bvh").write_text(out + body)
