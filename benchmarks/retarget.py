@@ -69,6 +69,7 @@ def main(write: bool = True) -> str:
             skipped.append(f"`{path.name}`: {str(exc).split('.')[0]}")
             continue
         _, b = measure(m, "adult", limits=True)
+        _, d = measure(m, "adult", proportions="capture")
         r, c = measure(m, h1)
         q = r.configuration
         lo = np.array([h1.lower[h1.index(n), 0] for n in _links(h1)])
@@ -82,10 +83,11 @@ def main(write: bool = True) -> str:
                      _fmt(b["direction_mean_deg"]), _fmt(b["direction_p95_deg"]),
                      _fmt(b["sliding_cm"], 3),
                      _fmt(c["direction_mean_deg"]), _fmt(c["direction_p95_deg"]),
-                     _fmt(c["sliding_cm"], 3), "yes" if inside else "NO"])
+                     _fmt(c["sliding_cm"], 3), "yes" if inside else "NO",
+                     f"{1000 * d['joint_error_mean_m']:.1f}"])
     head = ["clip", "frames", "adult mean°", "p95°", "slide cm", "height cm", "fps",
             "fit (limits) mean°", "p95°", "slide cm", "H1 mean°", "p95°", "slide cm",
-            "H1 in limits"]
+            "H1 in limits", "capture-proportions joint mm"]
     per_seg = {}
     for _, s in totals["adult"]:
         for k, v in s["per_segment_p95_deg"].items():
@@ -102,7 +104,11 @@ def main(write: bool = True) -> str:
         "shank, foot, trunk pelvis→neck base, neck), mean and 95th percentile over frames and "
         "segments; slide: the planted foot's horizontal motion per contact frame beyond the "
         "capture's own (scaled); height: its height error in contact; fps: frames per CPU "
-        "second, one thread, warm.\n\n" + machine_markdown() + "\n\n"
+        "second, one thread, warm; capture-proportions joint mm: with `--proportions capture`, "
+        "the mean "
+        "distance of the mapped joints from the capture's (feet pinned). The position fit this "
+        "replaces (damped-least-squares IK on joint positions) was measured in issue 10 at "
+        "3-5° mean and 13° p95 segment-direction error.\n\n" + machine_markdown() + "\n\n"
         + table(head, rows) + "\n\n"
         f"Worst p95 per segment onto the adult: {seg_line}.\n\n"
         + ("Not retargeted (not humanoid): " + "; ".join(skipped) + ".\n" if skipped else ""))

@@ -39,7 +39,7 @@ _EXPORTS = {
     "UnknownJointError": "errors",
 }
 _SUBMODULES = {"rotations", "models", "io", "ik", "animation", "constraints", "kinematics", "batch",
-               "errors", "skeleton", "motion"}
+               "errors", "skeleton", "motion", "retarget"}
 
 __all__ = sorted(_EXPORTS) + sorted(_SUBMODULES) + ["__version__"]
 

@@ -3,8 +3,9 @@
 JOB is ``positions`` (world joint positions, one .npz per clip, and summary.csv), ``convert``
 (``--to FORMAT``), ``fit`` (retarget to the H-Anim humanoid by segment directions with planted
 feet, ``manikin.retarget``: a BVH and a residual CSV per clip) or ``stats`` (joint-angle
-ranges against human ranges of motion). INPUTS are files, folders or globs. The job runs on a local Dask cluster of ``--workers`` processes (default: the
-machine's cores; 0 runs in this process), or on the cluster of ``--scheduler tcp://host:port``.
+ranges against human ranges of motion). INPUTS are files, folders or globs. The job runs on a
+local Dask cluster of ``--workers`` processes (default: the machine's cores; 0 runs in this
+process), or on the cluster of ``--scheduler tcp://host:port``.
 A rerun skips clips whose outputs are complete; clips that fail are listed in failures.csv and
 the exit code is 1.
 """

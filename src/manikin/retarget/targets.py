@@ -147,7 +147,7 @@ def target_rig(target="adult", *, stature: float | None = None) -> TargetRig:
     """
     from ..skeleton import Skeleton
 
-    label = str(target) if not isinstance(target, Skeleton) else (target.name or "skeleton")
+    label = (target.name or "skeleton") if isinstance(target, Skeleton) else Path(str(target)).name
     if isinstance(target, Skeleton):
         sk = target
     elif isinstance(target, (str, Path)) and Path(target).suffix.lower() in (
