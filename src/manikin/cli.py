@@ -41,6 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     debug = "--debug" in argv
     argv = [a for a in argv if a != "--debug"]
     command = next((a for a in argv if a in COMMANDS), None)
+    _one_line_warnings(lambda: command)
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -70,6 +71,27 @@ def main(argv: list[str] | None = None) -> int:
         prefix = f"manikin {command}" if command else "manikin"
         print(f"{prefix}: error: {' '.join(what.split())}", file=sys.stderr)
         return 1
+
+
+def _one_line_warnings(command) -> None:
+    """Show a ``ManikinWarning`` (something a reader skipped) as ``manikin <cmd>: warning: ...``
+    instead of Python's two-line format; other warnings as Python shows them."""
+    import warnings
+
+    from .errors import ManikinWarning
+
+    default = warnings.showwarning
+    default = getattr(default, "python_default", default)  # installed once, not stacked
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ManikinWarning):
+            prefix = f"manikin {command()}" if command() else "manikin"
+            print(f"{prefix}: warning: {message}", file=sys.stderr)
+        else:
+            default(message, category, filename, lineno, file, line)
+
+    show.python_default = default
+    warnings.showwarning = show
 
 
 if __name__ == "__main__":

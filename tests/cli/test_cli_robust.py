@@ -131,3 +131,18 @@ def test_unprintable_names_in_an_ascii_terminal(tmp_path):
     assert r.returncode == 1, r
     assert "Traceback" not in r.stderr and r.stderr.strip().splitlines()[-1].startswith(
         "manikin positions: error: "), r.stderr
+
+
+def test_reader_warnings_are_one_line(capsys, tmp_path, monkeypatch):
+    import warnings
+
+    monkeypatch.setattr(warnings, "showwarning", warnings.showwarning)  # restored afterwards
+    p = tmp_path / "geom.x3dv"
+    p.write_text('#X3D V4.0 utf8\nDEF H HAnimHumanoid { skeleton [ DEF R HAnimJoint { name '
+                 '"humanoid_root" children [ Shape { geometry USE NoBox } ] } ] }\n')
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        assert main(["info", str(p)]) == 0
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [f"manikin info: warning: {p}:2: USE 'NoBox': no node was "
+                                        "DEFined with that name before this point; skipped"]
