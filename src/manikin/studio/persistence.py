@@ -233,6 +233,8 @@ def load_project(state: StudioState, folder) -> bool:
         try:
             for spec in specs:
                 target.add_figure(**spec)
+                if target is not state:  # world positions finite (offsets of 1e308 overflow)
+                    _check_finite(spec)
             for name, joints, rot, root in poses:
                 target.add_named_pose(name, joints, rot, root)
         except Exception as exc:  # a value the state refuses: name the file
@@ -240,6 +242,18 @@ def load_project(state: StudioState, folder) -> bool:
                 raise
             raise ParseError(f"invalid value: {exc}", str(scene)) from None
     return True
+
+
+def _check_finite(spec: dict) -> None:
+    """A ``ParseError`` if the figure's pose or clip has a non-finite world position."""
+    from ..io._limits import check_motion
+
+    sk, pose = spec["skeleton"], spec["pose"]
+    check_motion(Motion(sk, pose.rotations[None], pose.root_position[None],
+                        None if pose.translations is None else pose.translations[None]),
+                 f"figure {spec['figure_id']}")
+    if spec["clip"] is not None:
+        check_motion(spec["clip"], f"figure {spec['figure_id']} clip")
 
 
 def _no_constant(name):
