@@ -63,6 +63,9 @@ def check_motion(motion, path):
     arrays = [("offset", sk.offsets[None]), ("rotation", motion.rotations),
               ("position", motion.root_positions[:, None]),
               ("translation", motion.translations)]
+    if motion.rotations.shape[0] == 0:  # a skeleton without frames: its rest pose
+        check_skeleton(sk, path)
+        return motion
     for what, a in arrays:
         if a is None:
             continue
