@@ -308,7 +308,9 @@ def load_project(state: StudioState, folder, clip_paths: dict | None = None) -> 
         try:
             for spec in specs:
                 fig = target.add_figure(**spec)
-                if target is state and clip_paths is not None and fig.clip is not None:
+                if target is not state:  # world positions finite (offsets of 1e308 overflow)
+                    _check_finite(spec)
+                elif clip_paths is not None and fig.clip is not None:
                     clip_paths[fig.id] = (fig.clip, rels[fig.id])
             for name, joints, rot, root in poses:
                 target.add_named_pose(name, joints, rot, root)
@@ -320,6 +322,18 @@ def load_project(state: StudioState, folder, clip_paths: dict | None = None) -> 
         if fid in {s["figure_id"] for s in specs}:
             state.restore_claim(fid, user)
     return True
+
+
+def _check_finite(spec: dict) -> None:
+    """A ``ParseError`` if the figure's pose or clip has a non-finite world position."""
+    from ..io._limits import check_motion
+
+    sk, pose = spec["skeleton"], spec["pose"]
+    check_motion(Motion(sk, pose.rotations[None], pose.root_position[None],
+                        None if pose.translations is None else pose.translations[None]),
+                 f"figure {spec['figure_id']}")
+    if spec["clip"] is not None:
+        check_motion(spec["clip"], f"figure {spec['figure_id']} clip")
 
 
 def _no_constant(name):
