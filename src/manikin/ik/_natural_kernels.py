@@ -10,9 +10,10 @@ posture step ``z`` (toward the reference coordinates and an upright root):
 the weighted minimum-norm step that reaches the tasks (soft joints move first, stiff ones
 little) plus the posture step projected into the null space of the tasks. ``λ² = μ (E + ε)``
 follows the error as in ``solve_dls``; the posture step fades while the tasks are far from met
-(``_POSTURE_ERROR``); a step that raises ``E + β P`` (task error plus a small
-multiple of the posture cost) is retried with 10× the damping. DOFs pushed into a bound are
-dropped and the step recomputed.
+(``_POSTURE_ERROR``); a step is kept when it lowers the task error ``E``, or the posture cost
+``P`` without raising ``E`` more than 0.1 %; otherwise it is retried with 10× the damping
+(and a quarter of the posture step). DOFs pushed into a bound are dropped and the step
+recomputed.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from ._kernels import (
 )
 
 _SWIVEL_FRACTIONS = (1.0, 0.5, 0.0)
-_POSTURE_MERIT = 1e-3  # β: the posture cost's share of the merit that accepts a step
+_NATURAL_POLE_BEND = math.radians(45.0)
 _POSTURE_ERROR = 5e-5  # E₀: the posture step is scaled by E₀ / (E₀ + E), E = 0.5 |e|² (scaled
 # rows: 1 % of the chain's length in one position): full once the tasks are nearly met, off
 # while they are far (an unreachable target: the pure weighted least squares stretches to it)
@@ -192,13 +193,14 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
     conv = converged(T, pos_err, ori_err, tol, otol)
     fails = 0
     settle = 1e-3 * step
+    pscale = 1.0  # halved when a step fails, so that a posture step cannot block the tasks
     while it < max_iter:
         it += 1
         jacobian(S, T, WQ, WP, A, Jm)
         lam2 = mu * (E + 1e-9)
         for d in range(n):
             active[d] = winv[d] > 0.0
-        share = _POSTURE_ERROR / (_POSTURE_ERROR + E)
+        share = pscale * _POSTURE_ERROR / (_POSTURE_ERROR + E)
         for _ in range(3):
             posture_step(S, A, WQ, ref, gain * share, upright * share, active, z)
             weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r)
@@ -223,7 +225,9 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
         fk(S[0], off, Q2, root2, WQ2, WP2)
         E2 = errors(S, T, WQ2, WP2, ev2, pe2, oe2)
         P2 = posture_cost(S, A2, WQ2, ref, stiff, upright)
-        if E2 + _POSTURE_MERIT * P2 <= E + _POSTURE_MERIT * P:
+        # the tasks first: accept a step that lowers their error, or one that lowers the posture
+        # cost without raising the task error by more than a hair
+        if E2 < E or (P2 < P and E2 <= E * (1.0 + 1e-3) + 1e-14):
             Q[:] = Q2
             A[:] = A2
             root[:] = root2
@@ -235,12 +239,14 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
             E = E2
             P = P2
             mu = max(mu * 0.3, 1e-6)
+            pscale = min(1.0, 2.0 * pscale)
             conv = converged(T, pos_err, ori_err, tol, otol)
             fails = 0
             if conv and big < settle:
                 break
         else:
             mu *= 10.0
+            pscale *= 0.25
             fails += 1
             if fails >= 8:
                 break
@@ -323,7 +329,9 @@ def rotation_between(ax, ay, az, bx, by, bz):  # pragma: no cover - compiled
 def two_bone(S, off, Q, A, WQ, WP, u, m, e, tgt, pole, use_pole, work):
     # pragma: no cover - compiled
     """Bend hinge ``m`` and turn joint ``u`` so that joint ``e`` reaches ``tgt`` (its middle
-    joint toward ``pole`` when ``use_pole``), inside the limits (the algorithm of
+    joint toward ``pole`` when ``use_pole`` is 1; when it is 2, a natural pole, only a share
+    ``min(1, bend / 45°)`` of the turn, so a straight limb does not spin as it starts to bend),
+    inside the limits (the algorithm of
     ``ik/two_bone.py``). ``WQ``, ``WP``: forward kinematics of the state (stale afterwards).
     Returns the distance left from ``e`` to ``tgt``."""
     rest, axes, lower, upper = S[1], S[4], S[6], S[7]
@@ -374,24 +382,23 @@ def two_bone(S, off, Q, A, WQ, WP, u, m, e, tgt, pole, use_pole, work):
     r1 = rotation_between(now[0] / nn, now[1] / nn, now[2] / nn, dx, dy, dz)
     wu = qmul(r1[0], r1[1], r1[2], r1[3], wu[0], wu[1], wu[2], wu[3])
     psi = 0.0
-    if use_pole:
-        k = qrot(wu[0], wu[1], wu[2], wu[3], off[m, 0], off[m, 1], off[m, 2])
-        s = k[0] * dx + k[1] * dy + k[2] * dz
-        kx, ky, kz = k[0] - s * dx, k[1] - s * dy, k[2] - s * dz
-        if kx * kx + ky * ky + kz * kz < 1e-6 * L1s:
-            # straight: the side the middle joint goes to when it bends
-            sign = 1.0 if (best > 0.0 or (best == 0.0 and mid >= 0.0)) else -1.0
-            f = qmul(wu[0], wu[1], wu[2], wu[3], rm[0], rm[1], rm[2], rm[3])
-            nw = qrot(f[0], f[1], f[2], f[3], nx, ny, nz)
-            kx = sign * (dy * nw[2] - dz * nw[1])
-            ky = sign * (dz * nw[0] - dx * nw[2])
-            kz = sign * (dx * nw[1] - dy * nw[0])
+    if use_pole > 0:
+        # the side the middle joint bends to (along the hinge: defined for a straight limb too,
+        # so the swivel is continuous as a limb straightens)
+        sign = 1.0 if (best > 0.0 or (best == 0.0 and mid >= 0.0)) else -1.0
+        f = qmul(wu[0], wu[1], wu[2], wu[3], rm[0], rm[1], rm[2], rm[3])
+        nw = qrot(f[0], f[1], f[2], f[3], nx, ny, nz)
+        kx = sign * (dy * nw[2] - dz * nw[1])
+        ky = sign * (dz * nw[0] - dx * nw[2])
+        kz = sign * (dx * nw[1] - dy * nw[0])
         px, py, pz = pole[0] - ax_, pole[1] - ay_, pole[2] - az_
         s = px * dx + py * dy + pz * dz
         px, py, pz = px - s * dx, py - s * dy, pz - s * dz
         if px * px + py * py + pz * pz > 1e-24:
             crx, cry, crz = ky * pz - kz * py, kz * px - kx * pz, kx * py - ky * px
             psi = math.atan2(dx * crx + dy * cry + dz * crz, kx * px + ky * py + kz * pz)
+            if use_pole == 2:
+                psi *= min(1.0, abs(best) / _NATURAL_POLE_BEND)
     p = S[0][u]
     if p >= 0:
         pw, pxq, pyq, pzq = WQ[p, 0], WQ[p, 1], WQ[p, 2], WQ[p, 3]
@@ -402,7 +409,7 @@ def two_bone(S, off, Q, A, WQ, WP, u, m, e, tgt, pole, use_pole, work):
     best_err = math.inf
     best_f = 0.0
     for i in range(len(_SWIVEL_FRACTIONS)):
-        frac = _SWIVEL_FRACTIONS[i] if use_pole else 0.0
+        frac = _SWIVEL_FRACTIONS[i] if use_pole > 0 else 0.0
         r = qaxis(dx, dy, dz, frac * psi)
         wf = qmul(r[0], r[1], r[2], r[3], wu[0], wu[1], wu[2], wu[3])
         loc = qmul(pw, -pxq, -pyq, -pzq, wf[0], wf[1], wf[2], wf[3])
@@ -416,7 +423,7 @@ def two_bone(S, off, Q, A, WQ, WP, u, m, e, tgt, pole, use_pole, work):
         if err < best_err - 1e-9:
             best_err = err
             best_f = frac
-        if err <= 1e-6 * math.sqrt(L1s) or not use_pole:
+        if err <= 1e-6 * math.sqrt(L1s) or use_pole == 0:
             return err
     # none reached: the best swivel share
     r = qaxis(dx, dy, dz, best_f * psi)

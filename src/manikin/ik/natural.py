@@ -224,14 +224,14 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
         method="natural")
 
 
-_NO_LIMBS = (np.zeros((0, 3), np.int64), np.zeros((0, 3)), np.zeros((0, 3)),
-             np.zeros(0, np.bool_))
+_NO_LIMBS = (np.zeros((0, 3), np.int64), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
 
 
 def _limbs(skeleton, chain, Q, root, off, names, tlist):
     """The two-bone limbs to solve first: ``(limbs (L, 3), targets (L, 3), poles (L, 3),
-    use_pole (L,))``, with natural poles (elbows out, down and back from the trunk; knees
-    toward where the foot points) where the target has none."""
+    use_pole (L,))`` (1: the target's pole, 2: a natural one), with natural poles where the
+    target has none: elbows out, down and back from the trunk; knees toward where the foot
+    points."""
     from ..kinematics import forward_kinematics
     from ..rotations import quat_apply
 
@@ -249,6 +249,7 @@ def _limbs(skeleton, chain, Q, root, off, names, tlist):
             WQ, WP = forward_kinematics(skeleton, Q, root, None if off is skeleton.offsets
                                         else off)
         kind, side = LIMBS[n]
+        strength = 1.0 if t.pole is not None else 2.0
         if t.pole is not None:
             pole = t.pole
         elif kind == "arm":
@@ -258,11 +259,11 @@ def _limbs(skeleton, chain, Q, root, off, names, tlist):
         else:
             foot = t.orientation if t.orientation is not None else WQ[e]
             pole = WP[u] + quat_apply(foot, np.array([0.0, 0.0, 1.0]))
-        rows.append(((u, m, e), t.position, pole))
+        rows.append(((u, m, e), t.position, pole, strength))
     if not rows:
         return _NO_LIMBS
     return (np.array([r[0] for r in rows], np.int64), np.array([r[1] for r in rows]),
-            np.array([r[2] for r in rows]), np.ones(len(rows), np.bool_))
+            np.array([r[2] for r in rows]), np.array([r[3] for r in rows]))
 
 
 def _place_root(skeleton, Q, root, off, targets: dict, move_root) -> None:
