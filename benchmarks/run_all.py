@@ -12,7 +12,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
 
-AREAS = ("rotations", "fk", "ik", "studio", "batch")
+AREAS = ("rotations", "fk", "ik", "sparse_ik", "studio", "batch")
 
 
 def main() -> int:
