@@ -193,6 +193,7 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
     conv = converged(T, pos_err, ori_err, tol, otol)
     fails = 0
     settle = 1e-3 * step
+    stall = 0
     pscale = 1.0  # halved when a step fails, so that a posture step cannot block the tasks
     while it < max_iter:
         it += 1
@@ -236,13 +237,15 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
             ev, ev2 = ev2, ev
             pos_err[:] = pe2
             ori_err[:] = oe2
+            # out of reach, creeping along a flat valley: stop when the tasks stall
+            stall = stall + 1 if (E - E2 < 1e-5 * E and E > _POSTURE_ERROR) else 0
             E = E2
             P = P2
             mu = max(mu * 0.3, 1e-6)
             pscale = min(1.0, 2.0 * pscale)
             conv = converged(T, pos_err, ori_err, tol, otol)
             fails = 0
-            if conv and big < settle:
+            if (conv and big < settle) or stall >= 4:
                 break
         else:
             mu *= 10.0
