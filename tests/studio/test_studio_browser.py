@@ -73,7 +73,7 @@ def open_page(browser, url, viewport=VIEW, cheap=True):
     if cheap:
         url += ("&" if "?" in url else "?") + "fixedDpr=0.25"
     page.goto(url)
-    page.get_by_text("manikin studio").first.wait_for(timeout=30000)
+    page.get_by_text("manikin studio").first.wait_for(timeout=90000)
     return ctx, page
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ManikinError
+from .camera import FOV, frame_points, keep_above_ground, scene_points
 from .gate import TokenGate, is_local_host, new_token
 from .state import StudioState
 
@@ -171,6 +172,7 @@ class Studio:
         self._render_thread: threading.Thread | None = None
         self._play_thread: threading.Thread | None = None
         self._owner_labels: dict[str, object] = {}
+        self.display = "body"  # how every figure is drawn (scene.DISPLAYS), shared by all
 
     # ---- lifecycle ----------------------------------------------------------------------
     @property
@@ -210,10 +212,19 @@ class Studio:
         server.gui.configure_theme(control_width="large", show_logo=False,
                                    show_share_button=False)
         server.scene.set_up_direction("+y")
+        # a key light from the upper left front and a soft sky, so that bodies keep their
+        # shading from every side (viser's defaults wash out a figure seen from the front)
+        server.scene.configure_environment_map(hdri=None)
+        server.scene.configure_default_lights(enabled=False, cast_shadow=False)
+        server.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255),
+                                          ground_color=(120, 110, 100), intensity=1.6)
+        server.scene.add_light_directional("/lights/key", intensity=1.6,
+                                           position=(3.0, 6.0, 4.0))
+        server.scene.add_light_directional("/lights/rim", intensity=0.6,
+                                           position=(-4.0, 3.0, -4.0))
         server.scene.add_grid("/ground", width=12.0, height=12.0, plane="xz", cell_size=0.25,
                               section_size=1.0, plane_color=(235, 235, 228), plane_opacity=0.6)
-        server.initial_camera.position = (0.0, 1.4, 4.0)
-        server.initial_camera.look_at = (0.0, 0.75, 0.0)
+        self._frame_initial_camera()
         self.state.add_listener(self._on_state_change)
         for fig in self.state.figures():
             self._create_view(fig)
@@ -271,8 +282,26 @@ class Studio:
         session = ClientSession(client, self.state,
                                 save=self.save if self.project is not None else None,
                                 project=str(self.project) if self.project else None,
-                                workdir=self.project)
+                                workdir=self.project, on_display=self.set_display,
+                                display=self.display)
         self.sessions[client.client_id] = session
+        framed = []
+
+        def on_camera(camera) -> None:
+            if not framed and camera.image_width:  # the first report with the view's size
+                framed.append(True)
+                session.frame_all()
+            keep_above_ground(camera)
+
+        client.camera.on_update(on_camera)
+
+    def _frame_initial_camera(self) -> None:
+        """The camera a new browser starts with: every figure in view, left of the panel."""
+        position, look = frame_points(scene_points(self.state.figures()))
+        self.server.initial_camera.look_at = tuple(look)
+        self.server.initial_camera.position = tuple(position)
+        self.server.initial_camera.up = (0.0, 1.0, 0.0)
+        self.server.initial_camera.fov = FOV
 
     def _on_disconnect(self, client) -> None:
         session = self.sessions.pop(client.client_id, None)
@@ -303,7 +332,16 @@ class Studio:
         from .scene import FigureView
 
         self.views[fig.id] = FigureView(self.server.scene, fig, on_click=self._on_click,
-                                        on_drag=self._on_joint_drag)
+                                        on_drag=self._on_joint_drag, display=self.display)
+
+    def set_display(self, display: str) -> None:
+        """Draw every figure as ``"body"``, ``"skeleton"`` or ``"both"`` (for everyone)."""
+        with self.server.atomic():
+            for view in list(self.views.values()):
+                view.set_display(display)
+        self.display = display
+        for session in list(self.sessions.values()):
+            session.show_display(display)
 
     def _on_state_change(self, changed: set[str]) -> None:
         with self._dirty_lock:

@@ -108,8 +108,14 @@ class IKDrag:
         ms = (time.perf_counter() - t0) * 1e3
         reached = to_world(fig, result.positions[0])
         err = float(result.position_errors[0]) * fig.display_scale
-        self.last = IKReadout(effector, np.asarray(target_world, float), reached, err,
-                              bool(result.converged), int(result.iterations), s.method, ms)
+        iterations = int(result.iterations)
+        last = self.last
+        if iterations == 0 and last is not None and last.effector == effector and \
+                phase != "start":
+            iterations, ms = last.iterations, last.milliseconds  # already there: keep the
+            # count of the solve that got there, not the "0 iterations" of the last event
+        self.last = IKReadout(effector, np.array(target_world, dtype=float), reached, err,
+                              bool(result.converged), iterations, s.method, ms)
         self.last_error = None
         if phase == "end":
             self._hold = None
@@ -176,16 +182,24 @@ class IKDrag:
     async def _on_update(self, event) -> None:
         if event.client is None or self._target is None:
             return
+        fid, j = self._target
+        cid = self.client.client_id
         if event.phase == "start":
             self._dragging = True
-        fid, j = self._target
+            try:
+                fig = self.state.figure(fid)
+                self.state.begin_step(cid, f"IK drag {fig.skeleton.names[j]} of {fig.name}")
+            except StudioError:
+                pass
         try:
-            with self.state.acting(self.client.client_id):
-                self.drag(fid, j, event.phase, np.asarray(event.target.position, float))
+            with self.state.acting(cid):
+                # a copy: viser changes the handle's array in place afterwards
+                self.drag(fid, j, event.phase, np.array(event.target.position, dtype=float))
         except Exception as exc:  # shown in the panel; the pose is unchanged
             self.last_error = str(exc)
         if event.phase == "end":
             self._dragging = False
+            self.state.end_step(cid)
             self.follow(force=True)
 
     def remove(self) -> None:

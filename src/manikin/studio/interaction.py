@@ -87,13 +87,15 @@ class JointGizmo:
         if event.client is None or self._target is None:
             return
         phase = event.phase
-        if phase == "start":
-            self._dragging = True
         fid, j = self._target
         try:
             fig = self.state.figure(fid)
         except StudioError:
             return
+        if phase == "start":
+            self._dragging = True
+            self.state.begin_step(self.client.client_id,
+                                  f"rotate {fig.skeleton.names[j]} of {fig.name}")
         handle = event.target
         _, _, wr = display_points(fig)
         parent = _parent_world(fig, j, wr)
@@ -114,6 +116,7 @@ class JointGizmo:
             handle.wxyz = world  # the limits changed it: show the pose the server kept
         if phase == "end":
             self._dragging = False
+            self.state.end_step(self.client.client_id)
             self.follow(force=True)
 
     def remove(self) -> None:
@@ -250,6 +253,13 @@ class JointRings:
 
     def _make_drag(self, k: int):
         async def on_drag(event) -> None:
+            cid = self.client.client_id
+            if event.phase == "start":
+                sel = self.state.selection(cid)
+                if sel is not None:
+                    fig = self.state.figure(sel.figure_id)
+                    self.state.begin_step(cid, f"turn {fig.skeleton.names[sel.joint]} of "
+                                               f"{fig.name}")
             try:
                 with self.state.acting(self.client.client_id):
                     self.drag(k, event.phase, np.asarray(event.start_position, float),
@@ -257,6 +267,9 @@ class JointRings:
                               np.asarray(self.client.camera.position, float))
             except StudioError:  # e.g. someone else's avatar: nothing changes
                 self._drag = None
+            finally:
+                if event.phase == "end":
+                    self.state.end_step(cid)
         return on_drag
 
     def drag(self, k: int, phase: str, grab, pointer, camera) -> float | None:

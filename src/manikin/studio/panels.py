@@ -49,7 +49,8 @@ class ClientSession:
     solvers = IK_METHODS
 
     def __init__(self, client, state: StudioState, *, save=None, project: str | None = None,
-                 workdir=None, import_x: float = 2.4):
+                 workdir=None, import_x: float = 2.4, on_display=None,
+                 display: str = "body"):
         self.client = client
         self.state = state
         self.save = save
@@ -74,6 +75,7 @@ class ClientSession:
         self._shown: tuple | None = None  # (figure id, joint, n_dofs) the sliders are built for
 
         gui.add_markdown("**manikin studio** — click a joint to select it")
+        self._build_history(gui)
         self.figure_dd = gui.add_dropdown("Figure", self._figure_options(), initial_value=_NONE)
         self.joint_dd = gui.add_dropdown("Joint", [_NONE], initial_value=_NONE)
         self.figure_dd.on_update(self._on_figure_picked)
@@ -90,6 +92,16 @@ class ClientSession:
             self.limits_cb = gui.add_checkbox("Joint limits", initial_value=True)
         self.units_dd.on_update(self._on_units)
         self.limits_cb.on_update(self._on_limits)
+        from .scene import DISPLAYS
+
+        self.display_dd = gui.add_dropdown("Display", DISPLAYS, initial_value=display)
+        self.on_display = on_display
+
+        def on_display_picked(event) -> None:
+            if event.client is not None and self.on_display is not None:
+                self.on_display(self.display_dd.value)
+
+        self.display_dd.on_update(on_display_picked)
         self.reset_btn = gui.add_button("Reset figure to rest pose")
         self.reset_btn.on_click(self._on_reset)
         self.clip_folder = gui.add_folder("Clip")
@@ -109,6 +121,80 @@ class ClientSession:
         if save is not None:
             self.save_btn = gui.add_button("Save project")
             self.save_btn.on_click(self._on_save)
+
+    # ---- undo / redo, framing, hotkeys -------
+    def _build_history(self, gui) -> None:
+        self.undo_btn = gui.add_button("Nothing to undo", disabled=True, icon="arrow-back-up")
+        self.redo_btn = gui.add_button("Nothing to redo", disabled=True,
+                                       icon="arrow-forward-up")
+        self.undo_btn.on_click(lambda e: self.undo())
+        self.redo_btn.on_click(lambda e: self.redo())
+        self.frame_sel_btn = gui.add_button("Frame selected (F)", icon="focus-centered")
+        self.frame_all_btn = gui.add_button("Frame all (Home)", icon="maximize")
+        self.frame_sel_btn.on_click(lambda e: self.frame_selected())
+        self.frame_all_btn.on_click(lambda e: self.frame_all())
+        self.commands = {}
+        for label, key, mod, action in (
+                ("Undo", "Z", "cmd/ctrl", self.undo),
+                ("Redo", "Z", "cmd/ctrl+shift", self.redo),
+                ("Redo (Ctrl+Y)", "Y", "cmd/ctrl", self.redo),
+                ("Rings mode", "R", None, lambda: self.set_mode("rings")),
+                ("Free rotate mode", "T", None, lambda: self.set_mode("free rotate")),
+                ("IK drag mode", "G", None, lambda: self.set_mode("IK drag")),
+                ("Frame selected", "F", None, self.frame_selected),
+                ("Frame all", "home", None, self.frame_all),
+                ("3D menu", "M", None, self.toggle_menu),
+                ("Set key", "K", None, self.set_key)):
+            handle = gui.add_command(label, hotkey=key, modifier=mod)
+            handle.on_trigger(lambda e, action=action: action())
+            self.commands[label] = handle
+
+    def undo(self):
+        """Undo this user's last step; returns its label (``None``: nothing undone)."""
+        return self._travel(self.state.undo, "Not undone")
+
+    def redo(self):
+        return self._travel(self.state.redo, "Not redone")
+
+    def _travel(self, command, title):
+        try:
+            label = command(self.client.client_id)
+        except StudioError as exc:
+            self.notify(title, str(exc), error=True)
+            self._refresh_history()
+            return None
+        self.refresh(rebuild=True)
+        return label
+
+    def _refresh_history(self) -> None:
+        cid = self.client.client_id
+        for btn, label, verb in ((self.undo_btn, self.state.undo_label(cid), "undo"),
+                                 (self.redo_btn, self.state.redo_label(cid), "redo")):
+            text = f"{verb.capitalize()} {label}" if label else f"Nothing to {verb}"
+            if btn.label != text:
+                btn.label = text
+            if btn.disabled != (label is None):
+                btn.disabled = label is None
+
+    def frame_all(self) -> None:
+        from .camera import frame_client, scene_points
+
+        frame_client(self.client, scene_points(self.state.figures()))
+
+    def frame_selected(self) -> None:
+        """Frame the selected figure (everything when nothing is selected)."""
+        from .camera import frame_client, scene_points
+
+        sel, fig = self._selected()
+        if fig is None:
+            self.frame_all()
+        else:
+            frame_client(self.client, scene_points([fig]))
+
+    def show_display(self, display: str) -> None:
+        """Another user switched how figures are drawn: show it in this panel."""
+        if self.display_dd.value != display:
+            self.display_dd.value = display
 
     # ---- helpers -------
     def _figure_options(self) -> list[str]:
@@ -188,9 +274,18 @@ class ClientSession:
         """A drag on a joint sphere (free rotate mode: the parent turns)."""
         if self.mode != "free rotate" or joint is None:
             return
-        with self.state.acting(self.client.client_id):
-            self.ball.drag(figure_id, int(joint), event.phase,
-                           np.asarray(event.start_position), np.asarray(event.end_position))
+        cid = self.client.client_id
+        if event.phase == "start":
+            fig = self.state.figure(figure_id)
+            p = int(fig.skeleton.parents[int(joint)])
+            self.state.begin_step(cid, f"turn {fig.skeleton.names[max(p, 0)]} of {fig.name}")
+        try:
+            with self.state.acting(cid):
+                self.ball.drag(figure_id, int(joint), event.phase,
+                               np.asarray(event.start_position), np.asarray(event.end_position))
+        finally:
+            if event.phase == "end":
+                self.state.end_step(cid)
 
     def _on_units(self, event) -> None:
         self.degrees = self.units_dd.value == "degrees"
@@ -244,6 +339,7 @@ class ClientSession:
         whose selection is elsewhere then has nothing to update.
         """
         with self.lock:
+            self._refresh_history()
             sel, fig = self._selected()
             opts = self._figure_options()
             if tuple(self.figure_dd.options) != tuple(opts):
@@ -675,6 +771,7 @@ class ClientSession:
             return None
         self.exchange_md.content = f"Imported `{name}` as *{fig.name}*. {note}"
         self.select(fig.id, 0)
+        self.frame_all()
         return fig
 
     # ---- 3D menu -------

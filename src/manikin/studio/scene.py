@@ -1,5 +1,6 @@
-"""Drawing figures with viser's batched meshes: one mesh of spheres (joints) and one of
-cylinders (bones) per figure, so a figure of any size costs two scene updates per frame.
+"""Drawing figures with viser's batched meshes: per figure one mesh of ellipsoids (the body,
+``body.py``), one of spheres (joints) and one of cylinders (bones, the skeleton view), so a
+figure of any size costs three scene updates per frame.
 
 ``figure_geometry`` is a pure function (world positions -> instance transforms) so that it can be
 tested and benchmarked without a server; ``FigureView`` owns the viser handles of one figure.
@@ -58,6 +59,10 @@ def _icosphere(subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray]:
 
 
 SPHERE = _icosphere(2)
+BODY_SPHERE = _icosphere(3)
+#: how figures are drawn: the body (ellipsoids, small joint dots), the skeleton (joint spheres
+#: and bone sticks), or both (the body see-through over the skeleton)
+DISPLAYS = ("body", "skeleton", "both")
 CYLINDER = _unit_cylinder(12)
 
 
@@ -109,12 +114,12 @@ def figure_radius(figure: Figure) -> float:
     return float(np.clip(0.018 * max(h, 0.3), 0.008, 0.05))
 
 
-def figure_geometry(figure: Figure, start=None, end=None):
+def figure_geometry(figure: Figure, start=None, end=None, points=None):
     """Instance transforms: joint positions ``(J, 3)``, bone positions ``(B, 3)``, bone
     rotations ``(B, 4)`` and bone scales ``(B, 3)`` (radius, radius, length)."""
     if start is None:
         start, end = bone_pairs(figure)
-    jp, ep, _ = display_points(figure)
+    jp, ep, _ = display_points(figure) if points is None else points
     pts = np.concatenate([jp, ep]) if len(ep) else jp
     a, b = pts[start], pts[end]
     d = b - a
@@ -129,27 +134,43 @@ def figure_geometry(figure: Figure, start=None, end=None):
 class FigureView:
     """The viser nodes of one figure: ``/figures/<id>/joints`` and ``/figures/<id>/bones``."""
 
-    def __init__(self, scene, figure: Figure, on_click=None, on_drag=None):
+    def __init__(self, scene, figure: Figure, on_click=None, on_drag=None,
+                 display: str = "body"):
+        from .body import body_shapes
+
         self.figure_id = figure.id
         self.skeleton = figure.skeleton
         self.scene = scene
+        self.display = display
         self.start, self.end = bone_pairs(figure)
         self.radius = figure_radius(figure)
-        jp, bp, bq, bs = figure_geometry(figure, self.start, self.end)
+        self.shapes = body_shapes(figure.skeleton)
+        points = display_points(figure)
+        jp, bp, bq, bs = figure_geometry(figure, self.start, self.end, points)
         J = len(jp)
         base = f"/figures/{figure.id}"
         verts, faces = SPHERE
         self.joints = scene.add_batched_meshes_simple(
             f"{base}/joints", verts, faces, np.tile([1.0, 0, 0, 0], (J, 1)), jp,
-            batched_scales=np.full(J, self.radius), batched_colors=figure.color, lod="off",
-            cast_shadow=False, receive_shadow=False)
+            batched_scales=np.full(J, self.radius * self._joint_scale()),
+            batched_colors=figure.color, lod="off", cast_shadow=False, receive_shadow=False)
+        self.body = None
+        if len(self.shapes.joint):
+            bq_, bp_, bs_ = self._body(figure, points)
+            bverts, bfaces = BODY_SPHERE
+            skin = figure.color
+            self.body = scene.add_batched_meshes_simple(
+                f"{base}/body", bverts, bfaces, bq_, bp_, batched_scales=bs_,
+                batched_colors=skin, lod="off", cast_shadow=False, receive_shadow=False,
+                opacity=0.45 if display == "both" else None, visible=display != "skeleton")
         cverts, cfaces = CYLINDER
         self.bones = None
         if len(bp):
             shade = tuple(int(0.85 * c + 0.15 * 255) for c in figure.color)
             self.bones = scene.add_batched_meshes_simple(
                 f"{base}/bones", cverts, cfaces, bq, bp, batched_scales=bs,
-                batched_colors=shade, lod="off", cast_shadow=False, receive_shadow=False)
+                batched_colors=shade, lod="off", cast_shadow=False, receive_shadow=False,
+                visible=display != "body")
         if on_drag is not None:
             async def joint_drag(event):
                 on_drag(self.figure_id, event.instance_index, event)
@@ -166,9 +187,51 @@ class FigureView:
                     on_click(self.figure_id, None if i is None else int(start[i]), event)
 
                 self.bones.on_click(bone_click)
+            if self.body is not None:
+                pick = self.shapes.pick
+
+                def body_click(event):
+                    i = event.instance_index
+                    on_click(self.figure_id, None if i is None else int(pick[i]), event)
+
+                self.body.on_click(body_click)
+
+    def _joint_scale(self) -> float:
+        return 0.6 if self.display == "body" else 1.0
+
+    def _body(self, figure: Figure, points):
+        """Body instances ``(wxyz, positions, scales)`` in drawn world coordinates: the drawn
+        joint frames already hold the display turn, so only the scale is applied here."""
+        from ..rotations.quaternion import quat_apply, quat_multiply
+
+        jp, _, wr = points
+        sh, s = self.shapes, figure.display_scale
+        r = wr[sh.joint]
+        pos = jp[sh.joint] + quat_apply(r, sh.offset * s)
+        return (quat_multiply(r, sh.rotation).astype(np.float32), pos.astype(np.float32),
+                (sh.semi * s).astype(np.float32))
+
+    def set_display(self, display: str) -> None:
+        if display not in DISPLAYS:
+            raise ValueError(f"display must be one of {', '.join(DISPLAYS)}, got {display!r}")
+        if display == self.display:
+            return
+        self.display = display
+        if self.body is not None:
+            self.body.visible = display != "skeleton"
+            self.body.opacity = 0.45 if display == "both" else None
+        if self.bones is not None:
+            self.bones.visible = display != "body"
+        self.joints.batched_scales = np.full(len(self.skeleton.names),
+                                             self.radius * self._joint_scale(), np.float32)
 
     def update(self, figure: Figure) -> None:
-        jp, bp, bq, bs = figure_geometry(figure, self.start, self.end)
+        points = display_points(figure)
+        jp, bp, bq, bs = figure_geometry(figure, self.start, self.end, points)
+        if self.body is not None:
+            bq_, bp_, _ = self._body(figure, points)
+            self.body.batched_positions = bp_
+            self.body.batched_wxyzs = bq_
         self.joints.batched_positions = jp.astype(np.float32)
         if self.bones is not None:
             self.bones.batched_positions = bp.astype(np.float32)
@@ -176,6 +239,8 @@ class FigureView:
             self.bones.batched_scales = bs.astype(np.float32)
 
     def remove(self) -> None:
+        if self.body is not None:
+            self.body.remove()
         self.joints.remove()
         if self.bones is not None:
             self.bones.remove()

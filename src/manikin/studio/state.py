@@ -27,6 +27,7 @@ from ..errors import ManikinError, ShapeError
 from ..motion import Motion
 from ..skeleton import Pose, Skeleton
 from . import posing
+from .history import History, HistoryConflict, revert_figure, unchanged
 
 #: figure colours, in the order figures are added (adult, child, dog, then files)
 PALETTE: tuple[tuple[int, int, int], ...] = (
@@ -158,6 +159,7 @@ class StudioState:
         self._poses: dict[str, dict] = {}
         self._claims: dict[str, tuple[int, str]] = {}
         self._clips: dict[str, tuple] = {}
+        self._history: dict[int, History] = {}
 
     # ---- reading ------------------------------------------------------------------------
     def figures(self) -> list[Figure]:
@@ -190,10 +192,108 @@ class StudioState:
         for listener in list(self._listeners):
             listener(changed)
 
-    def _commit(self, fig: Figure) -> None:  # caller holds the lock
+    def _commit(self, fig: Figure, label: str | None = None) -> None:  # caller holds the lock
+        """Store ``fig``; ``label``: the undo step's name (``None``: not an undoable edit, e.g.
+        moving the time or a clip frame)."""
         self.check_edit(fig.id)
+        before = self._figures.get(fig.id)
         self._figures[fig.id] = fig
         self.version += 1
+        self._record(fig.id, before, fig, label)
+
+    # ---- undo / redo (``history``): one stack per client ----------------------------------
+    def _record(self, figure_id: str, before, after, label: str | None, pose: bool = False):
+        actor = _ACTOR.get()
+        if actor is None or label is None:
+            return
+        h = self._history.setdefault(actor, History())
+        step = h.step_for(label, figure_id)
+        (step.record_pose if pose else step.record_figure)(figure_id, before, after)
+
+    def begin_step(self, client_id: int, label: str) -> None:
+        """Open one undo step for a drag: every edit of this client until ``end_step``."""
+        with self.lock:
+            self._history.setdefault(client_id, History()).begin(label)
+
+    def end_step(self, client_id: int) -> None:
+        with self.lock:
+            h = self._history.get(client_id)
+            if h is not None:
+                h.end()
+
+    def undo_label(self, client_id: int) -> str | None:
+        """What ``undo(client_id)`` would undo (``None``: nothing)."""
+        with self.lock:
+            h = self._history.get(client_id)
+            return None if h is None else h.next_undo()
+
+    def redo_label(self, client_id: int) -> str | None:
+        with self.lock:
+            h = self._history.get(client_id)
+            return None if h is None else h.next_redo()
+
+    def undo(self, client_id: int) -> str:
+        """Undo this client's last step (only what it changed); returns its label. Raises
+        ``StudioError`` when there is nothing to undo or it was changed again since."""
+        return self._travel(client_id, redo=False)
+
+    def redo(self, client_id: int) -> str:
+        return self._travel(client_id, redo=True)
+
+    def _travel(self, client_id: int, redo: bool) -> str:
+        verb = "redo" if redo else "undo"
+        with self.lock, self.acting(client_id):
+            h = self._history.setdefault(client_id, History())
+            h.end()
+            src, dst = (h.redo, h.undo) if redo else (h.undo, h.redo)
+            while src and not (src[-1].figures or src[-1].poses):
+                src.pop()
+            if not src:
+                raise StudioError(f"nothing to {verb}")
+            step = src[-1]
+            what = f"{verb} {step.label!r}"
+            new: dict[str, Figure | None] = {}
+            try:
+                for fid, (before, after) in step.figures.items():
+                    now, target = (before, after) if redo else (after, before)
+                    cur = self._figures.get(fid)
+                    if cur is None and now is None:
+                        new[fid] = target
+                    elif cur is None:
+                        raise HistoryConflict(f"cannot {what}: {now.name} was removed since")
+                    elif target is None or now is None:
+                        if now is None or not unchanged(cur, now):
+                            raise HistoryConflict(f"cannot {what}: {cur.name} was changed "
+                                                  f"since")
+                        new[fid] = target
+                    else:
+                        new[fid] = revert_figure(cur, now, target, what)
+                    self.check_edit(fid)
+                for name, (before, after) in step.poses.items():
+                    now = before if redo else after
+                    cur = self._poses.get(name)
+                    if cur is not now:
+                        raise HistoryConflict(f"cannot {what}: pose {name!r} changed since")
+            except HistoryConflict as exc:
+                raise StudioError(str(exc)) from None
+            for fid, fig in new.items():
+                if fig is None:
+                    self._figures.pop(fid, None)
+                    self._claims.pop(fid, None)
+                    self._selection = {c: s for c, s in self._selection.items()
+                                       if s.figure_id != fid}
+                else:
+                    self._figures[fid] = fig
+            for name, (before, after) in step.poses.items():
+                target = after if redo else before
+                if target is None:
+                    self._poses.pop(name, None)
+                else:
+                    self._poses[name] = target
+            dst.append(src.pop())
+            self.version += 1
+        self._notify(set(new) | ({""} if step.poses else set()))
+        return step.label
 
     # ---- avatars: who may edit a figure -------------------------------------------------
     @contextlib.contextmanager
@@ -278,15 +378,16 @@ class StudioState:
                          clip, int(frame), dict(source or {}), tuple(keys), str(interpolation),
                          bool(loop), float(time),
                          max([float(duration)] + [float(k.time) for k in keys]))
-            self._commit(fig)
+            self._commit(fig, f"add {fig.name}")
         self._notify({figure_id})
         return fig
 
     def remove_figure(self, figure_id: str) -> None:
         with self.lock:
-            self.figure(figure_id)
+            fig = self.figure(figure_id)
             self.check_edit(figure_id)
             del self._figures[figure_id]
+            self._record(figure_id, fig, None, f"remove {fig.name}")
             self._claims.pop(figure_id, None)
             self._selection = {c: s for c, s in self._selection.items()
                                if s.figure_id != figure_id}
@@ -374,7 +475,7 @@ class StudioState:
             angles = fig.angles[j].copy()
             angles[dof] = value
             fig = self._with_joint(fig, j, angles, limits)
-            self._commit(fig)
+            self._commit(fig, f"turn {fig.skeleton.names[j]} of {fig.name}")
             out = float(fig.angles[j, dof])
         self._notify({figure_id})
         return out
@@ -389,7 +490,7 @@ class StudioState:
             v = np.asarray(angles, dtype=np.float64).reshape(-1)
             a[:v.size] = v[:3]
             fig = self._with_joint(fig, j, a, limits)
-            self._commit(fig)
+            self._commit(fig, f"turn {fig.skeleton.names[j]} of {fig.name}")
             out = fig.angles[j].copy()
         self._notify({figure_id})
         return out
@@ -407,7 +508,7 @@ class StudioState:
             angles = posing.angles_from_rotation(fig.skeleton, j, q / np.linalg.norm(q),
                                                  fig.angles[j])
             fig = self._with_joint(fig, j, angles, limits)
-            self._commit(fig)
+            self._commit(fig, f"turn {fig.skeleton.names[j]} of {fig.name}")
             out = fig.pose.rotations[j].copy()
         self._notify({figure_id})
         return out
@@ -419,7 +520,7 @@ class StudioState:
         with self.lock:
             fig = self.figure(figure_id)
             pose = Pose(fig.pose.rotations.copy(), p.copy(), fig.pose.translations)
-            self._commit(replace(fig, pose=pose))
+            self._commit(replace(fig, pose=pose), f"move {fig.name}")
         self._notify({figure_id})
 
     def set_pose(self, figure_id: str, pose: Pose) -> None:
@@ -428,7 +529,7 @@ class StudioState:
             fig = self.figure(figure_id)
             pose = _check_pose(fig.skeleton, pose)
             angles = _angles_after(fig, pose.rotations)
-            self._commit(replace(fig, pose=pose, angles=angles))
+            self._commit(replace(fig, pose=pose, angles=angles), f"pose {fig.name}")
         self._notify({figure_id})
 
     def set_frame(self, figure_id: str, frame: int) -> int:
@@ -451,7 +552,7 @@ class StudioState:
             rest = fig.skeleton.rest_pose()
             pose = Pose(rest.rotations, fig.pose.root_position.copy(), None)
             angles = np.zeros((len(fig.skeleton.names), 3))
-            self._commit(replace(fig, pose=pose, angles=angles))
+            self._commit(replace(fig, pose=pose, angles=angles), f"reset {fig.name}")
         self._notify({figure_id})
 
     # ---- inverse kinematics ---------------------------------------------------------------
@@ -475,7 +576,8 @@ class StudioState:
                               )
             pose = _check_pose(fig.skeleton, result.pose)
             angles = _angles_after(fig, pose.rotations)
-            self._commit(replace(fig, pose=pose, angles=angles))
+            self._commit(replace(fig, pose=pose, angles=angles),
+                         f"IK drag {next(iter(targets), '')} of {fig.name}")
         self._notify({figure_id})
         return result
 
@@ -517,7 +619,8 @@ class StudioState:
                 raise StudioError(f"key time must be a finite number >= 0, got {time!r}")
             key = Key(t, fig.pose.rotations.copy(), fig.pose.root_position.copy())
             keys = [k for k in fig.keys if abs(k.time - t) > KEY_EPS] + [key]
-            self._commit(self._keys_changed(fig, keys, time=t))
+            self._commit(self._keys_changed(fig, keys, time=t),
+                         f"set key at {t:.2f} s on {fig.name}")
         self._notify({figure_id})
         return t
 
@@ -535,7 +638,8 @@ class StudioState:
                 raise StudioError(f"no key at {t:.3f} s (keys at "
                                   f"{', '.join(f'{k.time:.3f}' for k in fig.keys)} s)")
             keys = [k for k in fig.keys if k is not nearest]
-            self._commit(replace(fig, keys=tuple(keys)))
+            self._commit(replace(fig, keys=tuple(keys)),
+                         f"delete key at {nearest.time:.2f} s on {fig.name}")
         self._notify({figure_id})
         return nearest.time
 
@@ -547,12 +651,15 @@ class StudioState:
         except ManikinError as exc:
             raise StudioError(str(exc)) from None
         with self.lock:
-            self._commit(replace(self.figure(figure_id), interpolation=method))
+            fig = self.figure(figure_id)
+            self._commit(replace(fig, interpolation=method),
+                         f"interpolation {method} of {fig.name}")
         self._notify({figure_id})
 
     def set_loop(self, figure_id: str, loop: bool) -> None:
         with self.lock:
-            self._commit(replace(self.figure(figure_id), loop=bool(loop)))
+            fig = self.figure(figure_id)
+            self._commit(replace(fig, loop=bool(loop)), f"loop of {fig.name}")
         self._notify({figure_id})
 
     def set_duration(self, figure_id: str, duration: float) -> float:
@@ -563,7 +670,7 @@ class StudioState:
         with self.lock:
             fig = self.figure(figure_id)
             d = max([d] + [k.time for k in fig.keys])
-            self._commit(replace(fig, duration=d))
+            self._commit(replace(fig, duration=d), f"length {d:.2f} s")
         self._notify({figure_id})
         return d
 
@@ -595,7 +702,8 @@ class StudioState:
 
     def clear_keys(self, figure_id: str) -> None:
         with self.lock:
-            self._commit(replace(self.figure(figure_id), keys=()))
+            fig = self.figure(figure_id)
+            self._commit(replace(fig, keys=()), f"clear keys of {fig.name}")
         self._notify({figure_id})
 
     # ---- pose library, mirror -------------------------------------------------------------
@@ -610,7 +718,7 @@ class StudioState:
             rot = np.asarray(project_rotations(fig.skeleton, pose.rotations)[0], dtype=float)
             pose = _check_pose(fig.skeleton, Pose(rot, pose.root_position, pose.translations))
             angles = _angles_after(fig, pose.rotations)
-            self._commit(replace(fig, pose=pose, angles=angles))
+            self._commit(replace(fig, pose=pose, angles=angles), f"mirror {fig.name}")
         self._notify({figure_id})
 
     def pose_names(self) -> list[str]:
@@ -632,16 +740,19 @@ class StudioState:
             raise StudioError("pose name: use 1-64 characters")
         with self.lock:
             fig = self.figure(figure_id)
+            before = self._poses.get(name)
             self._poses[name] = {"joints": list(fig.skeleton.names),
                                  "rotations": fig.pose.rotations.copy(),
                                  "root_position": fig.pose.root_position.copy()}
+            self._record(name, before, self._poses[name], f"save pose {name}", pose=True)
             self.version += 1
         self._notify({""})
 
     def delete_named_pose(self, name: str) -> None:
         with self.lock:
-            self.named_pose(name)
+            before = self.named_pose(name)
             del self._poses[name]
+            self._record(name, before, None, f"delete pose {name}", pose=True)
             self.version += 1
         self._notify({""})
 
@@ -674,6 +785,6 @@ class StudioState:
             pose = _check_pose(fig.skeleton, Pose(rot, fig.pose.root_position.copy(),
                                                   fig.pose.translations))
             angles = _angles_after(fig, pose.rotations)
-            self._commit(replace(fig, pose=pose, angles=angles))
+            self._commit(replace(fig, pose=pose, angles=angles), f"apply pose {name} to {fig.name}")
         self._notify({figure_id})
         return n
