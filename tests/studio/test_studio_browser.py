@@ -77,6 +77,25 @@ def open_page(browser, url, viewport=VIEW, cheap=True):
     return ctx, page
 
 
+def framed_camera(client, timeout=60.0):
+    """Wait until the browser shows the framed camera (``camera.frame_client``: the studio
+    frames the scene beside the panel when a browser first reports its view) and its report
+    has come back; returns the camera."""
+    from manikin.studio.camera import FOV
+
+    wait_for(lambda: client.camera.image_width > 0 and abs(client.camera.fov - FOV) < 1e-6,
+             timeout=timeout, what="the framed camera")
+    last = None
+    end = time.time() + timeout
+    while time.time() < end:  # until two reports a second apart agree
+        now = np.array(client.camera.position)
+        if last is not None and np.allclose(now, last, atol=1e-4):
+            break
+        last = now
+        time.sleep(1.0)
+    return client.camera
+
+
 def newest_session(studio, known=()):
     return wait_for(lambda: next((s for cid, s in studio.sessions.items() if cid not in known),
                                  None), what="a client session")
@@ -136,8 +155,7 @@ def test_default_scene_click_select_and_slider_limit(browser, studio):
         assert page.get_by_text("adult: Adult").count() + page.get_by_role(
             "combobox", name="Figure").count() >= 1
         # the initial camera has been applied once the camera report matches it
-        wait_for(lambda: np.allclose(client.camera.position, (0.0, 1.4, 4.0), atol=1e-3),
-                 what="the initial camera")
+        framed_camera(client)
         time.sleep(1.0)
         ARTIFACTS.mkdir(exist_ok=True)
         page.screenshot(path=str(ARTIFACTS / "default_scene.png"))
@@ -246,8 +264,7 @@ def test_ring_drag_turns_one_dof_and_stops_at_the_limit(browser, studio):
         assert session.mode == "rings"
         rings = wait_for(lambda: len(session.rings.handles) == int(fig.skeleton.n_axes[j])
                          and session.rings.handles, what="one ring per DOF")
-        wait_for(lambda: client.camera.image_width > 0 and np.allclose(
-            client.camera.position, (0.0, 1.4, 4.0), atol=1e-3), what="the camera")
+        framed_camera(client)
         view = np.asarray(fig.placement) + np.array([0, 1.0, 0]) - client.camera.position
         view /= np.linalg.norm(view)
         from manikin.studio.interaction import dof_frames
@@ -306,7 +323,7 @@ def test_second_browser_sees_the_first_ones_edit(browser, studio):
         page1.get_by_role("combobox", name="Figure").click()
         page1.get_by_role("option", name="child: Child").click()
         page1.get_by_role("combobox", name="Joint").click()
-        page1.get_by_role("option", name="l_shoulder", exact=True).click()
+        page1.get_by_role("option", name="left shoulder · l_shoulder", exact=True).click()
         s2.select("child", j)
         for s in (s1, s2):
             wait_for(lambda s=s: s.state.selection(s.client.client_id) == type(

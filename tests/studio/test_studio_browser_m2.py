@@ -17,6 +17,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 from test_studio_browser import (  # noqa: E402
     ARTIFACTS,
     family_state,
+    framed_camera,
     newest_session,
     open_page,
     project_to_pixels,
@@ -101,8 +102,7 @@ def test_ik_drag_and_the_3d_menu(browser, studio):
         page.get_by_text("converged", exact=False).first.wait_for(timeout=30000)
 
         # a real mouse drag of the gizmo's arrows moves the target and the hand follows
-        wait_for(lambda: client.camera.image_width > 0 and np.allclose(
-            client.camera.position, (0.0, 1.4, 4.0), atol=1e-3), what="the camera")
+        framed_camera(client)
         time.sleep(1.5)
         start_hand = display_points(studio.state.figure("adult"))[0][j].copy()
         scale = 5.0 * 0.018 * 1.75

@@ -292,6 +292,7 @@ class Studio:
                 framed.append(True)
                 session.frame_all()
             keep_above_ground(camera)
+            session.camera_moved()
 
         client.camera.on_update(on_camera)
 

@@ -20,15 +20,18 @@ from ..rotations.quaternion import quat_apply, quat_inverse
 from .scene import display_points, figure_radius
 from .state import StudioError, StudioState
 
-#: IK methods in the panel, in the paper's order, then the additions
-IK_METHODS = ("vector", "jacobian_transpose", "ccd", "dls", "fabrik")
+#: IK methods in the panel: the natural whole-body solve (the default; on figures it does not
+#: apply to, such as the dog or a robot, ``dls`` runs instead), then the paper's order
+IK_METHODS = ("natural", "vector", "jacobian_transpose", "ccd", "dls", "fabrik")
+#: on-screen size (pixels) of the IK target gizmo, whatever the camera distance
+IK_GIZMO_PX = 120
 #: the paper's precision range (metres; scaled to a figure's own units)
 PRECISIONS = ("0.01", "0.001", "0.0001")
 
 
 @dataclass
 class IKSettings:
-    method: str = "dls"
+    method: str = "natural"
     precision: float = 0.001  # metres
     sensitivity: float = 1.0
     base: str | None = None  # None: the whole body
@@ -100,8 +103,13 @@ class IKDrag:
         targets = {effector: to_figure_units(fig, target_world)}
         targets.update({k: v for k, v in self._hold.items() if k})
         s = self.settings
+        method = s.method
+        if method == "natural":
+            from ..ik.solve import default_method
+
+            method = default_method(sk)  # "dls" where the natural solve does not apply
         t0 = time.perf_counter()
-        result = self.state.solve_ik(figure_id, targets, method=s.method,
+        result = self.state.solve_ik(figure_id, targets, method=method,
                                      tolerance=s.precision / fig.display_scale,
                                      sensitivity=s.sensitivity, base=s.base,
                                      max_iterations=s.max_iterations)
@@ -115,7 +123,7 @@ class IKDrag:
             iterations, ms = last.iterations, last.milliseconds  # already there: keep the
             # count of the solve that got there, not the "0 iterations" of the last event
         self.last = IKReadout(effector, np.array(target_world, dtype=float), reached, err,
-                              bool(result.converged), iterations, s.method, ms)
+                              bool(result.converged), iterations, method, ms)
         self.last_error = None
         if phase == "end":
             self._hold = None
@@ -150,7 +158,7 @@ class IKDrag:
                 if self._handle is not None:
                     self._handle.remove()
                 self._handle = self.client.scene.add_transform_controls(
-                    "/manikin_ik_target", scale=5.0 * figure_radius(fig),
+                    "/manikin_ik_target", scale=IK_GIZMO_PX, fixed=True,
                     disable_rotations=True, depth_test=False, line_width=3.0,
                     position=jp[sel.joint])
                 self._handle.on_update(self._on_update)

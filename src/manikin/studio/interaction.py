@@ -69,9 +69,8 @@ class JointGizmo:
                     self._movable != movable or self._scale_for != fig.id):
                 if self._handle is not None:
                     self._handle.remove()
-                scale = 6.0 * figure_radius(fig)
                 self._handle = self.client.scene.add_transform_controls(
-                    "/manikin_gizmo", scale=scale, disable_sliders=True,
+                    "/manikin_gizmo", scale=GIZMO_PX, fixed=True, disable_sliders=True,
                     disable_axes=not movable, depth_test=False, line_width=3.0,
                     wxyz=wr[j], position=jp[j])
                 self._handle.on_update(self._on_update)
@@ -131,6 +130,10 @@ class JointGizmo:
 
 # ---- CylinderSensor rings -------------------------------------------------------------------
 #: ring colours by axis letter: X red, Y green, Z blue (grey for a free hinge axis)
+#: |cos| between the view and a ring's axis below which the ring counts as edge-on
+GRAZING = 0.25
+#: the most one pointer event may turn a DOF (radians): no jumps to a limit
+MAX_STEP = 0.5
 AXIS_COLORS = {"X": (230, 60, 60), "Y": (60, 190, 60), "Z": (60, 110, 235)}
 
 
@@ -187,6 +190,25 @@ def ray_plane(origin, through, center, normal) -> np.ndarray | None:
     return np.asarray(origin, float) + t * d
 
 
+#: on-screen radius (CSS pixels, in an 800 px tall view) of the rings and the gizmos
+RING_PX = 70
+GIZMO_PX = 120
+
+
+def screen_radius(client, point, pixels: float, view_height: float = 800.0) -> float:
+    """World length (m) that ``pixels`` span at ``point`` in this client's view, so that
+    manipulators keep one size on screen however far the camera is."""
+    import math
+
+    try:
+        cam = client.camera
+        dist = float(np.linalg.norm(np.asarray(cam.position, float) - point))
+        fov = float(cam.fov)
+    except (AssertionError, AttributeError, TypeError):  # no camera report yet
+        dist, fov = 4.0, math.radians(45.0)
+    return max(dist, 0.05) * 2.0 * math.tan(fov / 2.0) * pixels / view_height
+
+
 class JointRings:
     """One ring per DOF of the selected joint (client-scoped). Dragging ring k turns DOF k
     about its axis by the angle the pointer sweeps around the joint, within the limits."""
@@ -198,6 +220,7 @@ class JointRings:
         self.handles: list = []
         self._key = None
         self._drag: dict | None = None
+        self.radius = 0.1
         self._lock = threading.Lock()
 
     def _clear(self) -> None:
@@ -230,7 +253,7 @@ class JointRings:
             jp, _, wr = display_points(fig)
             frames = dof_frames(fig, j, wr)
             key = (fig.id, j, len(dofs))
-            radius = 5.0 * figure_radius(fig)
+            radius = screen_radius(self.client, jp[j], RING_PX)
             if key != self._key:
                 self._clear()
                 verts, faces = TORUS
@@ -250,6 +273,10 @@ class JointRings:
                 to_axis = quat_from_z_to(np.array([dof.axis]))[0]
                 h.wxyz = quat_multiply(frame, to_axis)
                 h.position = jp[j]
+                size = radius * (1.0 + 0.12 * k)
+                if abs(float(h.scale[0]) - size) > 1e-3 * size:
+                    h.scale = (size, size, size)
+            self.radius = radius
 
     def _make_drag(self, k: int):
         async def on_drag(event) -> None:
@@ -287,22 +314,37 @@ class JointRings:
             return None
         axis = frames[k][1]
         center = jp[j]
-        hit = ray_plane(camera, pointer, center, axis)
-        if hit is None:  # the ring is edge-on: fall back to the drag plane's point
-            hit = pointer
-        v = hit - center
+        view = center - np.asarray(camera, float)
+        view /= max(np.linalg.norm(view), 1e-12)
+        # a ring seen nearly edge-on: the pointer's plane hit runs off to infinity and would
+        # throw the DOF to a limit; turn by the pointer's motion along the ring instead
+        grazing = abs(float(np.dot(view, axis))) < GRAZING
+        hit = None if grazing else ray_plane(camera, pointer, center, axis)
+        v = (pointer if hit is None else hit) - center
         v = v - np.dot(v, axis) * axis
         if phase == "start" or self._drag is None or self._drag["k"] != k:
             g = grab - center
             g = g - np.dot(g, axis) * axis
             self._drag = {"k": k, "last": g if np.linalg.norm(g) > 1e-9 else v,
-                          "value": float(fig.angles[j, k]), "key": (fig.id, j)}
+                          "value": float(fig.angles[j, k]), "key": (fig.id, j),
+                          "pointer": np.asarray(pointer, float), "grab": g}
         d = self._drag
         if d["key"] != (fig.id, j):
             return None
-        if np.linalg.norm(v) > 1e-9 and np.linalg.norm(d["last"]) > 1e-9:
-            d["value"] += signed_angle(d["last"], v, axis)
+        if grazing:
+            g = d["grab"]
+            tangent = np.cross(axis, g)
+            n = np.linalg.norm(tangent)
+            if n > 1e-9:
+                step = float(np.dot(np.asarray(pointer, float) - d["pointer"], tangent / n))
+                d["value"] += float(np.clip(step / max(np.linalg.norm(g), 1e-6),
+                                            -MAX_STEP, MAX_STEP))
+            d["pointer"] = np.asarray(pointer, float)
             d["last"] = v
+        elif np.linalg.norm(v) > 1e-9 and np.linalg.norm(d["last"]) > 1e-9:
+            d["value"] += float(np.clip(signed_angle(d["last"], v, axis), -MAX_STEP, MAX_STEP))
+            d["last"] = v
+            d["pointer"] = np.asarray(pointer, float)
         kept = self.state.set_dof(fig.id, j, k, d["value"], limits=self.limits())
         if phase == "end":
             self._drag = None
@@ -365,6 +407,37 @@ class SelectionMarker:
         self._handle = None
         self._for: str | None = None
         self._lock = threading.Lock()
+        self._labels: dict = {}  # joint index -> label handle (the selected joint, neighbours)
+
+    def _show_labels(self, fig, j: int, jp) -> None:  # caller holds the lock
+        """Names in 3D at the selected joint and its neighbours (parent and children)."""
+        from .names import friendly_name
+
+        sk = fig.skeleton
+        near = [j] + ([int(sk.parents[j])] if sk.parents[j] >= 0 else []) + \
+            [int(k) for k in np.flatnonzero(sk.parents == j)][:4]
+        want = {k: (f"▶ {friendly_name(sk.names[k])}" if k == j else
+                    friendly_name(sk.names[k])) for k in near}
+        key = (fig.id,)
+        for k in list(self._labels):
+            if k[0] != key[0] or k[1] not in want or self._labels[k].text != want[k[1]]:
+                self._labels.pop(k).remove()
+        for k, text in want.items():
+            h = self._labels.get((fig.id, k))
+            if h is None:
+                self._labels[(fig.id, k)] = self.client.scene.add_label(
+                    f"/manikin_labels/{k}", text, position=jp[k], anchor="bottom-left",
+                    font_size_mode="screen", font_screen_scale=0.8 if k == j else 0.6)
+            elif not np.allclose(h.position, jp[k]):
+                h.position = jp[k]
+
+    def _clear_labels(self) -> None:
+        for h in self._labels.values():
+            try:
+                h.remove()
+            except Exception:  # the client may already be gone
+                pass
+        self._labels = {}
 
     def follow(self) -> None:
         sel = self.state.selection(self.client.client_id)
@@ -372,12 +445,14 @@ class SelectionMarker:
             if sel is None:
                 if self._handle is not None and self._handle.visible:
                     self._handle.visible = False
+                self._clear_labels()
                 return
             try:
                 fig = self.state.figure(sel.figure_id)
             except StudioError:
                 return
             jp, _, _ = display_points(fig)
+            self._show_labels(fig, sel.joint, jp)
             if self._handle is None or self._for != fig.id:
                 if self._handle is not None:
                     self._handle.remove()
@@ -393,6 +468,7 @@ class SelectionMarker:
 
     def remove(self) -> None:
         with self._lock:
+            self._clear_labels()
             if self._handle is not None:
                 try:
                     self._handle.remove()

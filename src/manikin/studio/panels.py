@@ -22,6 +22,7 @@ from .interaction import BallDrag, JointGizmo, JointRings, SelectionMarker
 from .keyframes import METHODS as INTERPOLATIONS
 from .keyframes import ticks_text
 from .menu import Menu3D
+from .names import friendly_name, joint_option, option_joint
 from .state import StudioError, StudioState
 
 _NONE = "(none)"
@@ -40,6 +41,11 @@ MODE_HELP = {
 
 def _fmt(value: float, degrees: bool) -> float:
     return round(math.degrees(value), 4) if degrees else round(value, 6)
+
+
+def _readout(value: float, degrees: bool) -> str:
+    """An angle for reading: one decimal in degrees, three in radians (always the same)."""
+    return f"{math.degrees(value):.1f}" if degrees else f"{value:.3f}"
 
 
 class ClientSession:
@@ -191,6 +197,12 @@ class ClientSession:
         else:
             frame_client(self.client, scene_points([fig]))
 
+    def camera_moved(self) -> None:
+        """Keep the rings one size on screen as the camera moves (the gizmos are fixed-size
+        by themselves)."""
+        if self.mode == "rings" and self.rings.handles:
+            self.rings.follow()
+
     def show_display(self, display: str) -> None:
         """Another user switched how figures are drawn: show it in this panel."""
         if self.display_dd.value != display:
@@ -237,9 +249,10 @@ class ClientSession:
         if event.client is None:
             return
         sel, fig = self._selected()
-        if fig is None or self.joint_dd.value not in fig.skeleton:
+        name = option_joint(self.joint_dd.value)
+        if fig is None or name not in fig.skeleton:
             return
-        self.select(fig.id, fig.skeleton.index(self.joint_dd.value))
+        self.select(fig.id, fig.skeleton.index(name))
 
     def _on_mode(self, event) -> None:
         self.set_mode(self.mode_dd.value)
@@ -365,9 +378,10 @@ class ClientSession:
             key = (fig.id, j, len(dofs), self.degrees, self.limits)
             if rebuild or key != self._shown:
                 self.figure_dd.value = f"{fig.id}: {fig.name}"
-                if tuple(self.joint_dd.options) != sk.names:
-                    self.joint_dd.options = list(sk.names)
-                self.joint_dd.value = sk.names[j]
+                options = tuple(joint_option(n) for n in sk.names)
+                if tuple(self.joint_dd.options) != options:
+                    self.joint_dd.options = options
+                self.joint_dd.value = options[j]
                 self._build_dofs(fig, j, dofs)
                 self._shown = key
                 self.clip_folder.visible = fig.clip is not None
@@ -378,9 +392,10 @@ class ClientSession:
             if self._root_handle is not None:
                 self._root_handle.value = tuple(float(x) for x in fig.pose.root_position)
             unit = "°" if self.degrees else " rad"
-            values = ", ".join(f"{d.label} {_fmt(float(fig.angles[j, d.index]), self.degrees)}"
+            values = ", ".join(f"{d.label} {_readout(float(fig.angles[j, d.index]), self.degrees)}"
                                f"{unit}" for d in dofs) or "none"
-            info = (f"**{sk.names[j]}** of *{fig.name}* — {sk.kinds[j]} joint, "
+            info = (f"**{friendly_name(sk.names[j])}** (`{sk.names[j]}`) of *{fig.name}* — "
+                    f"{sk.kinds[j]} joint, "
                     f"{len(dofs)} DOF: {values}")
             if self.info.content != info:
                 self.info.content = info

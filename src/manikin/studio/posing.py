@@ -74,6 +74,19 @@ def _closest_turn(angle: float, previous: float) -> float:
     return angle + 2.0 * math.pi * round((previous - angle) / (2.0 * math.pi))
 
 
+def wrap_angles(skeleton: Skeleton, joints, angles) -> np.ndarray:
+    """``angles (n, 3)`` of ``joints (n,)`` wrapped into [-π, π] (the sliders' span), except
+    where a joint's own limits reach beyond it; the rotation is the same."""
+    a = np.array(angles, dtype=np.float64)
+    joints = np.asarray(joints, dtype=np.int64)
+    lo = np.asarray(skeleton.lower, dtype=np.float64)[joints]
+    hi = np.asarray(skeleton.upper, dtype=np.float64)[joints]
+    wide = (np.isfinite(lo) & (lo < -math.pi)) | (np.isfinite(hi) & (hi > math.pi))
+    wrapped = (a + math.pi) % (2.0 * math.pi) - math.pi
+    wrapped = np.where(np.isclose(wrapped, -math.pi) & (a > 0), math.pi, wrapped)
+    return np.where(wide, a, wrapped)
+
+
 def angles_from_rotation(skeleton: Skeleton, j: int, rotation, previous=None) -> np.ndarray:
     """DOF angles ``(3,)`` of joint ``j`` whose rotation is closest to ``rotation (4,)``.
 
@@ -94,7 +107,7 @@ def angles_from_rotation(skeleton: Skeleton, j: int, rotation, previous=None) ->
         axis = np.array(dofs[0].axis)
         angle = 2.0 * math.atan2(float(np.dot(motion[1:], axis)), float(motion[0]))
         out[0] = _closest_turn(angle, prev[0])
-        return out
+        return wrap_angles(skeleton, [j], out[None])[0]
     letters = "".join(d.label for d in dofs)
     if len(letters) != len(dofs):  # cannot happen: multi-axis joints use axis letters
         raise ValueError(f"joint {skeleton.names[j]!r}: axes {letters!r} are not axis letters")
@@ -110,7 +123,7 @@ def angles_from_rotation(skeleton: Skeleton, j: int, rotation, previous=None) ->
         cost = float(np.sum((c - prev) ** 2))
         if cost < best_cost:
             best, best_cost = c, cost
-    return best
+    return wrap_angles(skeleton, [j], best[None])[0]
 
 
 def all_angles(skeleton: Skeleton, rotations, previous=None) -> np.ndarray:
@@ -178,4 +191,4 @@ def angles_from_rotations(skeleton: Skeleton, joints, rotations, previous) -> np
                 best = np.where(take[:, None], c, best)
                 best_cost = np.where(take, cost, best_cost)
         out[rows] = best
-    return out
+    return wrap_angles(skeleton, joints, out)

@@ -147,6 +147,7 @@ class FigureView:
         self.shapes = body_shapes(figure.skeleton)
         points = display_points(figure)
         jp, bp, bq, bs = figure_geometry(figure, self.start, self.end, points)
+        self._jp = jp
         J = len(jp)
         base = f"/figures/{figure.id}"
         verts, faces = SPHERE
@@ -176,6 +177,18 @@ class FigureView:
                 on_drag(self.figure_id, event.instance_index, event)
 
             self.joints.on_drag(joint_drag)
+            if self.body is not None:
+                kids = {}
+                for k in range(1, len(self.skeleton.names)):
+                    kids.setdefault(int(self.skeleton.parents[k]), k)
+                child = [kids.get(int(j)) for j in self.shapes.joint]
+
+                async def body_drag(event):  # dragging a body part turns its joint
+                    i = event.instance_index
+                    if i is not None and child[i] is not None:
+                        on_drag(self.figure_id, child[i], event)
+
+                self.body.on_drag(body_drag)
         if on_click is not None:
             self.joints.on_click(lambda event: on_click(self.figure_id, event.instance_index,
                                                         event))
@@ -188,13 +201,37 @@ class FigureView:
 
                 self.bones.on_click(bone_click)
             if self.body is not None:
-                pick = self.shapes.pick
-
                 def body_click(event):
                     i = event.instance_index
-                    on_click(self.figure_id, None if i is None else int(pick[i]), event)
+                    on_click(self.figure_id, None if i is None else self.pick_joint(i, event),
+                             event)
 
                 self.body.on_click(body_click)
+
+    def pick_joint(self, i: int, event) -> int:
+        """The joint a click on body part ``i`` selects: the joint that turns the part, or the
+        part's far joint when the click ray passes close to it (a click on the elbow of the
+        upper arm selects the elbow)."""
+        j = int(self.shapes.pick[i])
+        jp = self._jp
+        try:
+            o = np.asarray(event.ray_origin, float)
+            d = np.asarray(event.ray_direction, float)
+            d = d / np.linalg.norm(d)
+        except (AttributeError, TypeError, ValueError):
+            return j
+        kids = np.flatnonzero(self.skeleton.parents == j)
+        if not len(kids):
+            return j
+
+        def ray_distance(p):
+            v = p - o
+            return float(np.linalg.norm(v - np.dot(v, d) * d))
+
+        near = min(kids, key=lambda k: ray_distance(jp[k]))
+        length = float(np.linalg.norm(jp[near] - jp[j]))
+        return int(near) if ray_distance(jp[near]) < min(0.3 * length,
+                                                         ray_distance(jp[j])) else j
 
     def _joint_scale(self) -> float:
         return 0.6 if self.display == "body" else 1.0
@@ -228,6 +265,7 @@ class FigureView:
     def update(self, figure: Figure) -> None:
         points = display_points(figure)
         jp, bp, bq, bs = figure_geometry(figure, self.start, self.end, points)
+        self._jp = jp
         if self.body is not None:
             bq_, bp_, _ = self._body(figure, points)
             self.body.batched_positions = bp_
