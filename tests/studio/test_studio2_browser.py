@@ -18,31 +18,19 @@ sys.path.insert(0, os.path.dirname(__file__))
 from test_studio_browser import (  # noqa: E402
     ARTIFACTS,
     VIEW,
-    family_state,
+    browser,  # noqa: F401  (the module's fixtures: one Chromium, one studio)
     newest_session,
     open_page,
     project_to_pixels,
     slider_input,
+    studio,  # noqa: F401
     wait_for,
 )
 
-from manikin.studio.app import Studio  # noqa: E402
 from manikin.studio.camera import MIN_HEIGHT, PANEL_PX, scene_points  # noqa: E402
 
 pytest.importorskip("viser")
 BVH = Path(__file__).parents[1] / "data" / "bvh"
-
-
-@pytest.fixture(scope="module")
-def browser(chromium):
-    return chromium
-
-
-@pytest.fixture(scope="module")
-def studio():
-    s = Studio(family_state(), port=0).start()
-    yield s
-    s.stop()
 
 
 def in_view_left_of_panel(client, points) -> bool:
@@ -61,7 +49,7 @@ def undo_button_text(page):
     return page.get_by_role("button", name=re.compile("^(Undo |Nothing to undo)")).inner_text()
 
 
-def test_undo_redo_per_user_with_hotkeys_and_framing(browser, studio):
+def test_undo_redo_per_user_with_hotkeys_and_framing(browser, studio):  # noqa: F811
     ctx, page = open_page(browser, studio.url)
     ctx2, page2 = None, None
     try:

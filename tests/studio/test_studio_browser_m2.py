@@ -140,7 +140,7 @@ def test_ik_drag_and_the_3d_menu(browser, studio):
         op = session.menu.opacities()
         assert op["mode:IK drag"] > 0.9 and op["solver:ccd"] > 0.9
         assert op["mode:rings"] < 0.3 and op["action:mirror"] < 0.3
-        assert len(op) == 3 + 5 + 4 and all(
+        assert len(op) == 3 + len(session.solvers) + 4 and all(
             np.allclose(np.asarray(h.scale), np.asarray(session.menu.meshes["mode:rings"].scale))
             for h in session.menu.meshes.values())
         # click the "rings" item with the mouse: the mode changes and the item turns opaque

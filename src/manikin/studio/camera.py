@@ -28,7 +28,7 @@ VIEW_DIRECTION = np.array([0.0, -0.28, -1.0])
 
 def frame_points(points, *, fov: float = FOV, width: int = 1280,
                  height: int = 800, direction=VIEW_DIRECTION, panel_px: int = PANEL_PX,
-                 margin: float = 1.15):
+                 margin: float = 1.3):
     """``(position (3,), look_at (3,))`` of a camera looking along ``direction`` that shows
     every point ``(N, 3)`` (world, metres, +Y up) in the part of a ``width`` x ``height``
     view left of the panel. ``fov``: vertical field of view (radians)."""

@@ -274,7 +274,7 @@ class JointRings:
                 h.wxyz = quat_multiply(frame, to_axis)
                 h.position = jp[j]
                 size = radius * (1.0 + 0.12 * k)
-                if abs(float(h.scale[0]) - size) > 1e-3 * size:
+                if abs(float(np.ravel(h.scale)[0]) - size) > 1e-3 * size:
                     h.scale = (size, size, size)
             self.radius = radius
 

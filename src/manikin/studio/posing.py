@@ -75,13 +75,14 @@ def _closest_turn(angle: float, previous: float) -> float:
 
 
 def wrap_angles(skeleton: Skeleton, joints, angles) -> np.ndarray:
-    """``angles (n, 3)`` of ``joints (n,)`` wrapped into [-π, π] (the sliders' span), except
-    where a joint's own limits reach beyond it; the rotation is the same."""
+    """``angles (n, 3)`` of ``joints (n,)`` wrapped into [-π, π] (the sliders' span) for DOFs
+    without limits (a BVH's Hips); the rotation is the same. Limited DOFs keep the turn nearest
+    their previous angle, so that clamping to the limits stays on the near side."""
     a = np.array(angles, dtype=np.float64)
     joints = np.asarray(joints, dtype=np.int64)
     lo = np.asarray(skeleton.lower, dtype=np.float64)[joints]
     hi = np.asarray(skeleton.upper, dtype=np.float64)[joints]
-    wide = (np.isfinite(lo) & (lo < -math.pi)) | (np.isfinite(hi) & (hi > math.pi))
+    wide = np.isfinite(lo) | np.isfinite(hi)
     wrapped = (a + math.pi) % (2.0 * math.pi) - math.pi
     wrapped = np.where(np.isclose(wrapped, -math.pi) & (a > 0), math.pi, wrapped)
     return np.where(wide, a, wrapped)

@@ -59,7 +59,7 @@ def _icosphere(subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray]:
 
 
 SPHERE = _icosphere(2)
-BODY_SPHERE = _icosphere(3)
+BODY_SPHERE = _icosphere(2)  # 320 faces: software WebGL draws ~300 parts a frame
 #: how figures are drawn: the body (ellipsoids, small joint dots), the skeleton (joint spheres
 #: and bone sticks), or both (the body see-through over the skeleton)
 DISPLAYS = ("body", "skeleton", "both")
@@ -154,7 +154,8 @@ class FigureView:
         self.joints = scene.add_batched_meshes_simple(
             f"{base}/joints", verts, faces, np.tile([1.0, 0, 0, 0], (J, 1)), jp,
             batched_scales=np.full(J, self.radius * self._joint_scale()),
-            batched_colors=figure.color, lod="off", cast_shadow=False, receive_shadow=False)
+            batched_colors=figure.color, lod="off", cast_shadow=False, receive_shadow=False,
+            visible=display != "body")  # inside the body anyway: clicks on it pick joints
         self.body = None
         if len(self.shapes.joint):
             bq_, bp_, bs_ = self._body(figure, points)
@@ -259,6 +260,7 @@ class FigureView:
             self.body.opacity = 0.45 if display == "both" else None
         if self.bones is not None:
             self.bones.visible = display != "body"
+        self.joints.visible = display != "body"
         self.joints.batched_scales = np.full(len(self.skeleton.names),
                                              self.radius * self._joint_scale(), np.float32)
 
