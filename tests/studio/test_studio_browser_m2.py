@@ -56,7 +56,7 @@ def pick(page, label, option):
 
 
 def press(page, label):
-    page.get_by_role("button", name=label).click()
+    page.get_by_role("button", name=label, exact=True).click()
 
 
 def run_gizmo(studio, handle, callback, client, phase, position):
