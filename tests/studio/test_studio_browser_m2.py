@@ -17,6 +17,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 from test_studio_browser import (  # noqa: E402
     ARTIFACTS,
     family_state,
+    framed_camera,
     newest_session,
     open_page,
     project_to_pixels,
@@ -55,7 +56,7 @@ def pick(page, label, option):
 
 
 def press(page, label):
-    page.get_by_role("button", name=label).click()
+    page.get_by_role("button", name=label, exact=True).click()
 
 
 def run_gizmo(studio, handle, callback, client, phase, position):
@@ -101,8 +102,7 @@ def test_ik_drag_and_the_3d_menu(browser, studio):
         page.get_by_text("converged", exact=False).first.wait_for(timeout=30000)
 
         # a real mouse drag of the gizmo's arrows moves the target and the hand follows
-        wait_for(lambda: client.camera.image_width > 0 and np.allclose(
-            client.camera.position, (0.0, 1.4, 4.0), atol=1e-3), what="the camera")
+        framed_camera(client)
         time.sleep(1.5)
         start_hand = display_points(studio.state.figure("adult"))[0][j].copy()
         scale = 5.0 * 0.018 * 1.75
@@ -140,7 +140,7 @@ def test_ik_drag_and_the_3d_menu(browser, studio):
         op = session.menu.opacities()
         assert op["mode:IK drag"] > 0.9 and op["solver:ccd"] > 0.9
         assert op["mode:rings"] < 0.3 and op["action:mirror"] < 0.3
-        assert len(op) == 3 + 5 + 4 and all(
+        assert len(op) == 3 + len(session.solvers) + 4 and all(
             np.allclose(np.asarray(h.scale), np.asarray(session.menu.meshes["mode:rings"].scale))
             for h in session.menu.meshes.values())
         # click the "rings" item with the mouse: the mode changes and the item turns opaque

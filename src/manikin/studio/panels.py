@@ -22,6 +22,7 @@ from .interaction import BallDrag, JointGizmo, JointRings, SelectionMarker
 from .keyframes import METHODS as INTERPOLATIONS
 from .keyframes import ticks_text
 from .menu import Menu3D
+from .names import friendly_name, joint_option, option_joint
 from .state import StudioError, StudioState
 
 _NONE = "(none)"
@@ -42,6 +43,11 @@ def _fmt(value: float, degrees: bool) -> float:
     return round(math.degrees(value), 4) if degrees else round(value, 6)
 
 
+def _readout(value: float, degrees: bool) -> str:
+    """An angle for reading: one decimal in degrees, three in radians (always the same)."""
+    return f"{math.degrees(value):.1f}" if degrees else f"{value:.3f}"
+
+
 class ClientSession:
     """Panel, selection and gizmo of one connected browser."""
 
@@ -49,7 +55,8 @@ class ClientSession:
     solvers = IK_METHODS
 
     def __init__(self, client, state: StudioState, *, save=None, project: str | None = None,
-                 workdir=None, import_x: float = 2.4):
+                 workdir=None, import_x: float = 2.4, on_display=None,
+                 display: str = "body"):
         self.client = client
         self.state = state
         self.save = save
@@ -74,6 +81,7 @@ class ClientSession:
         self._shown: tuple | None = None  # (figure id, joint, n_dofs) the sliders are built for
 
         gui.add_markdown("**manikin studio** — click a joint to select it")
+        self._build_history(gui)
         self.figure_dd = gui.add_dropdown("Figure", self._figure_options(), initial_value=_NONE)
         self.joint_dd = gui.add_dropdown("Joint", [_NONE], initial_value=_NONE)
         self.figure_dd.on_update(self._on_figure_picked)
@@ -90,6 +98,16 @@ class ClientSession:
             self.limits_cb = gui.add_checkbox("Joint limits", initial_value=True)
         self.units_dd.on_update(self._on_units)
         self.limits_cb.on_update(self._on_limits)
+        from .scene import DISPLAYS
+
+        self.display_dd = gui.add_dropdown("Display", DISPLAYS, initial_value=display)
+        self.on_display = on_display
+
+        def on_display_picked(event) -> None:
+            if event.client is not None and self.on_display is not None:
+                self.on_display(self.display_dd.value)
+
+        self.display_dd.on_update(on_display_picked)
         self.reset_btn = gui.add_button("Reset figure to rest pose")
         self.reset_btn.on_click(self._on_reset)
         self.clip_folder = gui.add_folder("Clip")
@@ -109,6 +127,86 @@ class ClientSession:
         if save is not None:
             self.save_btn = gui.add_button("Save project")
             self.save_btn.on_click(self._on_save)
+
+    # ---- undo / redo, framing, hotkeys -------
+    def _build_history(self, gui) -> None:
+        self.undo_btn = gui.add_button("Nothing to undo", disabled=True, icon="arrow-back-up")
+        self.redo_btn = gui.add_button("Nothing to redo", disabled=True,
+                                       icon="arrow-forward-up")
+        self.undo_btn.on_click(lambda e: self.undo())
+        self.redo_btn.on_click(lambda e: self.redo())
+        self.frame_sel_btn = gui.add_button("Frame selected (F)", icon="focus-centered")
+        self.frame_all_btn = gui.add_button("Frame all (Home)", icon="maximize")
+        self.frame_sel_btn.on_click(lambda e: self.frame_selected())
+        self.frame_all_btn.on_click(lambda e: self.frame_all())
+        self.commands = {}
+        for label, key, mod, action in (
+                ("Undo", "Z", "cmd/ctrl", self.undo),
+                ("Redo", "Z", "cmd/ctrl+shift", self.redo),
+                ("Redo (Ctrl+Y)", "Y", "cmd/ctrl", self.redo),
+                ("Rings mode", "R", None, lambda: self.set_mode("rings")),
+                ("Free rotate mode", "T", None, lambda: self.set_mode("free rotate")),
+                ("IK drag mode", "G", None, lambda: self.set_mode("IK drag")),
+                ("Frame selected", "F", None, self.frame_selected),
+                ("Frame all", "home", None, self.frame_all),
+                ("3D menu", "M", None, self.toggle_menu),
+                ("Set key", "K", None, self.set_key)):
+            handle = gui.add_command(label, hotkey=key, modifier=mod)
+            handle.on_trigger(lambda e, action=action: action())
+            self.commands[label] = handle
+
+    def undo(self):
+        """Undo this user's last step; returns its label (``None``: nothing undone)."""
+        return self._travel(self.state.undo, "Not undone")
+
+    def redo(self):
+        return self._travel(self.state.redo, "Not redone")
+
+    def _travel(self, command, title):
+        try:
+            label = command(self.client.client_id)
+        except StudioError as exc:
+            self.notify(title, str(exc), error=True)
+            self._refresh_history()
+            return None
+        self.refresh(rebuild=True)
+        return label
+
+    def _refresh_history(self) -> None:
+        cid = self.client.client_id
+        for btn, label, verb in ((self.undo_btn, self.state.undo_label(cid), "undo"),
+                                 (self.redo_btn, self.state.redo_label(cid), "redo")):
+            text = f"{verb.capitalize()} {label}" if label else f"Nothing to {verb}"
+            if btn.label != text:
+                btn.label = text
+            if btn.disabled != (label is None):
+                btn.disabled = label is None
+
+    def frame_all(self) -> None:
+        from .camera import frame_client, scene_points
+
+        frame_client(self.client, scene_points(self.state.figures()))
+
+    def frame_selected(self) -> None:
+        """Frame the selected figure (everything when nothing is selected)."""
+        from .camera import frame_client, scene_points
+
+        sel, fig = self._selected()
+        if fig is None:
+            self.frame_all()
+        else:
+            frame_client(self.client, scene_points([fig]))
+
+    def camera_moved(self) -> None:
+        """Keep the rings one size on screen as the camera moves (the gizmos are fixed-size
+        by themselves)."""
+        if self.mode == "rings" and self.rings.handles:
+            self.rings.follow()
+
+    def show_display(self, display: str) -> None:
+        """Another user switched how figures are drawn: show it in this panel."""
+        if self.display_dd.value != display:
+            self.display_dd.value = display
 
     # ---- helpers -------
     def _figure_options(self) -> list[str]:
@@ -151,9 +249,10 @@ class ClientSession:
         if event.client is None:
             return
         sel, fig = self._selected()
-        if fig is None or self.joint_dd.value not in fig.skeleton:
+        name = option_joint(self.joint_dd.value)
+        if fig is None or name not in fig.skeleton:
             return
-        self.select(fig.id, fig.skeleton.index(self.joint_dd.value))
+        self.select(fig.id, fig.skeleton.index(name))
 
     def _on_mode(self, event) -> None:
         self.set_mode(self.mode_dd.value)
@@ -188,9 +287,18 @@ class ClientSession:
         """A drag on a joint sphere (free rotate mode: the parent turns)."""
         if self.mode != "free rotate" or joint is None:
             return
-        with self.state.acting(self.client.client_id):
-            self.ball.drag(figure_id, int(joint), event.phase,
-                           np.asarray(event.start_position), np.asarray(event.end_position))
+        cid = self.client.client_id
+        if event.phase == "start":
+            fig = self.state.figure(figure_id)
+            p = int(fig.skeleton.parents[int(joint)])
+            self.state.begin_step(cid, f"turn {fig.skeleton.names[max(p, 0)]} of {fig.name}")
+        try:
+            with self.state.acting(cid):
+                self.ball.drag(figure_id, int(joint), event.phase,
+                               np.asarray(event.start_position), np.asarray(event.end_position))
+        finally:
+            if event.phase == "end":
+                self.state.end_step(cid)
 
     def _on_units(self, event) -> None:
         self.degrees = self.units_dd.value == "degrees"
@@ -244,6 +352,7 @@ class ClientSession:
         whose selection is elsewhere then has nothing to update.
         """
         with self.lock:
+            self._refresh_history()
             sel, fig = self._selected()
             opts = self._figure_options()
             if tuple(self.figure_dd.options) != tuple(opts):
@@ -269,9 +378,10 @@ class ClientSession:
             key = (fig.id, j, len(dofs), self.degrees, self.limits)
             if rebuild or key != self._shown:
                 self.figure_dd.value = f"{fig.id}: {fig.name}"
-                if tuple(self.joint_dd.options) != sk.names:
-                    self.joint_dd.options = list(sk.names)
-                self.joint_dd.value = sk.names[j]
+                options = tuple(joint_option(n) for n in sk.names)
+                if tuple(self.joint_dd.options) != options:
+                    self.joint_dd.options = options
+                self.joint_dd.value = options[j]
                 self._build_dofs(fig, j, dofs)
                 self._shown = key
                 self.clip_folder.visible = fig.clip is not None
@@ -282,9 +392,10 @@ class ClientSession:
             if self._root_handle is not None:
                 self._root_handle.value = tuple(float(x) for x in fig.pose.root_position)
             unit = "°" if self.degrees else " rad"
-            values = ", ".join(f"{d.label} {_fmt(float(fig.angles[j, d.index]), self.degrees)}"
+            values = ", ".join(f"{d.label} {_readout(float(fig.angles[j, d.index]), self.degrees)}"
                                f"{unit}" for d in dofs) or "none"
-            info = (f"**{sk.names[j]}** of *{fig.name}* — {sk.kinds[j]} joint, "
+            info = (f"**{friendly_name(sk.names[j])}** (`{sk.names[j]}`) of *{fig.name}* — "
+                    f"{sk.kinds[j]} joint, "
                     f"{len(dofs)} DOF: {values}")
             if self.info.content != info:
                 self.info.content = info
@@ -675,6 +786,7 @@ class ClientSession:
             return None
         self.exchange_md.content = f"Imported `{name}` as *{fig.name}*. {note}"
         self.select(fig.id, 0)
+        self.frame_all()
         return fig
 
     # ---- 3D menu -------
