@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import sys
 
-from .batch import _positive
+from . import _args
 
 
 def add_parser(subparsers) -> None:
@@ -25,7 +25,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("output", metavar="OUT", help="output file (.bvh .x3d .x3dv .wrl .gltf .glb)")
     p.add_argument("--figure", choices=("adult", "child"), default="adult",
                    help="H-Anim figure to retarget onto (default adult)")
-    p.add_argument("--stature", type=_positive, default=None,
+    p.add_argument("--stature", type=_args.positive, default=None,
                    help="stature of the figure in metres (default: the capture's for the "
                         "adult, 1.15 m for the child)")
     p.add_argument("--target", default=None, metavar="FILE",
@@ -37,7 +37,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--map", default=None, metavar="FILE",
                    help="the capture's joint-name map: a JSON file or a preset (cmu, cmu-max, "
                         "lafan1, mixamo); default automatic")
-    p.add_argument("--scale", type=_positive, default=None,
+    p.add_argument("--scale", type=_args.positive, default=None,
                    help="metres per capture unit (default: estimated from its size)")
     p.add_argument("--up", choices=("Y", "Z", "X", "y", "z", "x"), default=None,
                    help="the capture's up axis (default: from the motion)")
