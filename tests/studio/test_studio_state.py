@@ -171,6 +171,18 @@ def test_malformed_project_names_the_file_and_changes_nothing(tmp_path):
         load_project(target, tmp_path)
 
 
+@pytest.mark.parametrize("key", ["figures", "poses"])
+def test_project_lists_of_the_wrong_type_are_a_parse_error(tmp_path, key):
+    # found by the long fuzz run: "figures": true raised a TypeError
+    st = family()
+    save_project(st, tmp_path)
+    doc = json.loads((tmp_path / SCENE_FILE).read_text())
+    doc[key] = True
+    (tmp_path / SCENE_FILE).write_text(json.dumps(doc))
+    with pytest.raises(ParseError, match=rf"scene.json.*{key}: expected a list"):
+        load_project(family(), tmp_path)
+
+
 def test_clip_saved_beside_the_scene(tmp_path):
     from manikin.motion import Motion
 

@@ -252,6 +252,9 @@ def load_project(state: StudioState, folder, clip_paths: dict | None = None) -> 
         if journal.current:
             replay(doc, journal.records, path)
             expected += 1
+    for key in ("figures", "poses"):
+        if not isinstance(doc.get(key, []), list):
+            raise ParseError(f"{key}: expected a list, got {type(doc[key]).__name__}", str(scene))
     specs, rels = [], {}
     for i, d in enumerate(doc.get("figures", [])):
         where = f"figure {i} ({d.get('id', '?') if isinstance(d, dict) else '?'})"
