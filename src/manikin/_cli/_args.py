@@ -62,3 +62,21 @@ def port(text: str) -> int:
     if not 0 <= v <= 65535:
         raise argparse.ArgumentTypeError(f"expected a port from 0 to 65535, got {text!r}")
     return v
+
+
+def check_output(src, out, input_text: str) -> None:
+    """Refuse, before any work, an output that is a folder, has no writable extension, lies in
+    a missing folder, or is the input itself (also through links, ./, ../)."""
+    from ..errors import ManikinError
+    from ..io.formats import WRITE_FORMATS
+
+    if out.is_dir():
+        raise ManikinError(f"{out}: is a folder; give a file name such as {out / 'clip.bvh'}")
+    if out.suffix.lower() not in WRITE_FORMATS:
+        raise ManikinError(f"{out}: cannot write {out.suffix or 'files without an extension'!r};"
+                           f" writable: {', '.join(WRITE_FORMATS)}")
+    if not out.parent.is_dir():
+        raise ManikinError(f"{out}: the folder {out.parent} does not exist")
+    if src.exists() and out.exists() and src.samefile(out):
+        raise ManikinError(f"{out}: the output is the input file {input_text}; write to "
+                           f"another file (nothing was written)")

@@ -39,24 +39,15 @@ def run(args) -> int:
     from pathlib import Path
 
     from ..errors import ManikinError
-    from ..io.formats import WRITE_FORMATS, convert
+    from ..io.formats import convert
 
     out = Path(args.output)
     src = Path(args.input)
     if not args.input.strip():
         raise ManikinError("IN: empty file name")
-    if out.is_dir():
-        raise ManikinError(f"{out}: is a folder; give a file name such as {out / 'clip.bvh'}")
     if not src.exists() and (src.suffix or "/" in args.input):  # a bare word may be a model
         raise ManikinError(f"{args.input}: no such file")
-    if out.suffix.lower() not in WRITE_FORMATS:
-        raise ManikinError(f"{out}: cannot write {out.suffix or 'files without an extension'!r};"
-                           f" writable: {', '.join(WRITE_FORMATS)}")
-    if not out.parent.is_dir():
-        raise ManikinError(f"{out}: the folder {out.parent} does not exist")
-    if src.exists() and out.exists() and src.samefile(out):  # also through links, ./, ../
-        raise ManikinError(f"{out}: the output is the input file {args.input}; write to "
-                           f"another file (nothing was written)")
+    _args.check_output(src, out, args.input)
     save_options = {}
     if args.interpolation is not None:
         if out.suffix.lower() not in (".gltf", ".glb"):

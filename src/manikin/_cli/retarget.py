@@ -57,19 +57,13 @@ def run(args) -> int:
     import numpy as np
 
     from ..errors import ManikinError
-    from ..io.formats import WRITE_FORMATS, change_up, load, save, to_motion
+    from ..io.formats import change_up, load, save, to_motion
     from ..retarget import retarget
 
     src, out = Path(args.input), Path(args.output)
     if not src.exists():
         raise ManikinError(f"{args.input}: no such file")
-    if out.suffix.lower() not in WRITE_FORMATS:
-        raise ManikinError(f"{out}: cannot write {out.suffix or 'files without an extension'!r};"
-                           f" writable: {', '.join(WRITE_FORMATS)}")
-    if not out.parent.is_dir():
-        raise ManikinError(f"{out}: the folder {out.parent} does not exist")
-    if out.resolve() == src.resolve():
-        raise ManikinError(f"{out}: the output is the input")
+    _args.check_output(src, out, args.input)
     if args.target is not None and (args.stature is not None or args.figure != "adult"):
         raise ManikinError("--figure and --stature choose an H-Anim figure; not with --target")
     motion = to_motion(load(src))
