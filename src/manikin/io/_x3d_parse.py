@@ -195,14 +195,18 @@ class Scene:
 # ClassicVRML / VRML97
 
 _PUNCT = "{}[]"
+_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?(?=[\s,{}\[\]#\"]|\Z)"
+# Whitespace and commas are skipped by finditer (every other character starts a token). A run
+# of plain decimals becomes one token: most of a file is keyValue numbers, and one match per
+# run instead of two per number makes the reader several times faster.
 _TOKEN = re.compile(
-    r"""
-    (?P<ws>[\s,]+)
+    rf"""
+    (?P<numbers>{_NUM}(?:[\s,]+{_NUM})*)
   | (?P<comment>\#[^\n\r]*)
   | (?P<string>"(?:[^"\\]|\\.)*")
   | (?P<unterminated>"(?:[^"\\]|\\.)*\Z)
-  | (?P<punct>[{}\[\]])
-  | (?P<word>[^\s,"#{}\[\]]+)
+  | (?P<punct>[{{}}\[\]])
+  | (?P<word>[^\s,"#{{}}\[\]]+)
     """,
     re.VERBOSE | re.DOTALL,
 )
@@ -211,12 +215,13 @@ _INTERFACE_EVENT = {"eventIn", "eventOut", "inputOnly", "outputOnly"}
 
 
 class _Tok:
-    __slots__ = ("kind", "value", "line")
+    __slots__ = ("kind", "value", "line", "end")
 
-    def __init__(self, kind, value, line):
-        self.kind = kind  # "punct", "string", "number", "word"
+    def __init__(self, kind, value, line, end=None):
+        self.kind = kind  # "punct", "string", "number" (value: a list of floats), "word"
         self.value = value
-        self.line = line
+        self.line = line  # where the token starts
+        self.end = line if end is None else end  # where it ends (a run of numbers spans lines)
 
 
 def _number(word: str):
@@ -236,30 +241,31 @@ def _number(word: str):
 
 def tokenize(text: str, path: str | None = None) -> list[_Tok]:
     toks: list[_Tok] = []
+    append = toks.append
     line = 1
-    pos = 0
-    n = len(text)
-    while pos < n:
-        m = _TOKEN.match(text, pos)
-        if m is None:  # cannot happen with the catch-all word pattern, kept for safety
-            raise ParseError(f"unexpected character {text[pos]!r}", path, line)
+    last = 0  # newlines are counted from here
+    count = text.count
+    for m in _TOKEN.finditer(text):
+        start = m.start()
+        line += count("\n", last, start)
+        last = start
         kind = m.lastgroup
         s = m.group()
-        if kind == "string":
-            body = s[1:-1]
-            toks.append(_Tok("string", re.sub(r"\\(.)", r"\1", body, flags=re.DOTALL), line))
-        elif kind == "unterminated":
-            raise ParseError("unterminated string", path, line)
-        elif kind == "punct":
-            toks.append(_Tok("punct", s, line))
+        if kind == "numbers":
+            nl = s.count("\n")
+            append(_Tok("number", [float(x) for x in s.replace(",", " ").split()], line,
+                        line + nl))
         elif kind == "word":
             v = _number(s)
-            if v is not None:
-                toks.append(_Tok("number", v, line))
-            else:
-                toks.append(_Tok("word", s, line))
-        line += s.count("\n")
-        pos = m.end()
+            append(_Tok("number", [v], line) if v is not None else _Tok("word", s, line))
+        elif kind == "punct":
+            append(_Tok("punct", s, line))
+        elif kind == "string":
+            body = s[1:-1]
+            append(_Tok("string", re.sub(r"\\(.)", r"\1", body, flags=re.DOTALL), line,
+                        line + s.count("\n")))
+        elif kind == "unterminated":
+            raise ParseError("unterminated string", path, line)
     return toks
 
 
@@ -270,7 +276,7 @@ class _ClassicParser:
         self.i = 0
         self.routes: list[Route] = []
         self.protos: dict[str, Proto] = {}
-        self.last_line = self.toks[-1].line if self.toks else 1
+        self.last_line = self.toks[-1].end if self.toks else 1
         self.open: set[int] = set()  # ids of the nodes being parsed (the USE's ancestors)
         self.depth = 0
         self.undefined: list[Node] = []
@@ -489,7 +495,10 @@ class _ClassicParser:
                 if t.kind == "punct" and t.value == "]":
                     self.i += 1
                     return out
-                if t.kind in ("number", "string"):
+                if t.kind == "number":
+                    self.i += 1
+                    out.extend(t.value)
+                elif t.kind == "string":
                     self.i += 1
                     out.append(t.value)
                 elif t.kind == "word" and t.value in ("TRUE", "FALSE"):
@@ -518,7 +527,7 @@ class _ClassicParser:
         if t.kind == "number":
             out = []
             while self.peek() is not None and self.peek().kind == "number":
-                out.append(self.next("a number").value)
+                out.extend(self.next("a number").value)
             return out
         raise ParseError(f"expected a value for {what}, got {_show(t)}", self.path, t.line)
 
@@ -527,7 +536,7 @@ def _show(t: _Tok) -> str:
     if t.kind == "string":
         return f"string {t.value[:30]!r}"
     if t.kind == "number":
-        return f"number {t.value:g}"
+        return f"number {t.value[0]:g}"
     return repr(t.value)
 
 
