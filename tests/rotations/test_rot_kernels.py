@@ -61,8 +61,8 @@ def test_kernels_match_their_python_loops(data):
     for args in ((0, 1, 2, False, 1.0, True), (2, 0, 1, True, 1.0, False),
                  (1, 2, 0, False, -1.0, False)):
         _both(K.euler_from_quat, q, *args, 1e-7, out_shapes=[(n, 3)])
-    _both(K.quat_from_rotvec, v, 1e-3, out_shapes=[(n, 4)])
-    _both(K.rotvec_from_quat, q, 1e-3, out_shapes=[(n, 3)])
+    _both(K.quat_from_rotvec, v, out_shapes=[(n, 4)])
+    _both(K.rotvec_from_quat, q, out_shapes=[(n, 3)])
     _both(K.swing_twist, q, v + [0, 1, 0], 1e-15, out_shapes=[(n, 4), (n, 4)])
 
 

@@ -5,17 +5,16 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .quat import q_mul, q_rotate
+
 
 @nb.njit(cache=True, nogil=True, inline="always")
 def _rotate_add(out, j, base, k, aw, ax, ay, az, vx, vy, vz):  # pragma: no cover - compiled
-    """``out[j] = base[k] + q v`` for unit ``q = (aw, ax, ay, az)``: ``v + w t + u × t``,
-    ``t = 2 u × v``."""
-    tx = 2.0 * (ay * vz - az * vy)
-    ty = 2.0 * (az * vx - ax * vz)
-    tz = 2.0 * (ax * vy - ay * vx)
-    out[j, 0] = base[k, 0] + vx + aw * tx + (ay * tz - az * ty)
-    out[j, 1] = base[k, 1] + vy + aw * ty + (az * tx - ax * tz)
-    out[j, 2] = base[k, 2] + vz + aw * tz + (ax * ty - ay * tx)
+    """``out[j] = base[k] + q v`` for unit ``q = (aw, ax, ay, az)``."""
+    r = q_rotate(aw, ax, ay, az, vx, vy, vz)
+    out[j, 0] = base[k, 0] + r[0]
+    out[j, 1] = base[k, 1] + r[1]
+    out[j, 2] = base[k, 2] + r[2]
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -32,14 +31,12 @@ def _fk_pose(parents, offsets, rotations, root_position, out_rotations,
         ax = out_rotations[p, 1]
         ay = out_rotations[p, 2]
         az = out_rotations[p, 3]
-        bw = rotations[j, 0]
-        bx = rotations[j, 1]
-        by = rotations[j, 2]
-        bz = rotations[j, 3]
-        out_rotations[j, 0] = aw * bw - ax * bx - ay * by - az * bz
-        out_rotations[j, 1] = aw * bx + ax * bw + ay * bz - az * by
-        out_rotations[j, 2] = aw * by - ax * bz + ay * bw + az * bx
-        out_rotations[j, 3] = aw * bz + ax * by - ay * bx + az * bw
+        r = q_mul(aw, ax, ay, az, rotations[j, 0], rotations[j, 1], rotations[j, 2],
+                  rotations[j, 3])
+        out_rotations[j, 0] = r[0]
+        out_rotations[j, 1] = r[1]
+        out_rotations[j, 2] = r[2]
+        out_rotations[j, 3] = r[3]
         _rotate_add(out_positions, j, out_positions, p, aw, ax, ay, az,
                     offsets[j, 0], offsets[j, 1], offsets[j, 2])
 

@@ -69,7 +69,7 @@ class Slerp(RotationInterpolator):
         return _quat.mul(self.values[seg], _quat.from_rotvec(h * self._seg_rotvec[seg]))
 
     def _evaluate_compiled(self, seg, h, out):
-        from ._eval_kernels import eval_exp
+        from .._kernels.interp import eval_exp
 
         eval_exp(self._flat(self.values, 1), self._flat(self._seg_rotvec, 1), seg, h, out)
 

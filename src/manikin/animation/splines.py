@@ -473,7 +473,7 @@ class RotationBezier(RotationInterpolator):
         self.controls = ctrl
 
     def _evaluate_compiled(self, seg, h, out):
-        from ._eval_kernels import eval_bezier
+        from .._kernels.interp import eval_bezier
 
         eval_bezier(self._flat(self.values, 1), self._flat(self._seg_rotvec, 1),
                     self._flat(self.controls, 2), self.segment_modes, seg, h, out)
@@ -610,7 +610,7 @@ class Squad(RotationInterpolator):
         self.inner.setflags(write=False)
 
     def _evaluate_compiled(self, seg, h, out):
-        from ._eval_kernels import eval_squad
+        from .._kernels.interp import eval_squad
 
         eval_squad(self._flat(self.values, 1), self._flat(self._seg_rotvec, 1),
                    self._flat(self.inner, 2), seg, h, out)
@@ -717,7 +717,7 @@ class RotationSpline(RotationInterpolator):
         self.angular_velocities.setflags(write=False)
 
     def _evaluate_compiled(self, seg, h, out):
-        from ._eval_kernels import eval_cubic_rotvec
+        from .._kernels.interp import eval_cubic_rotvec
 
         eval_cubic_rotvec(self._flat(self.values, 1), self._flat(self._coeffs, 2), seg,
                           h * self._dt[seg], out)

@@ -13,31 +13,23 @@ import math
 
 import numba as nb
 
+from .._kernels.quat import q_exp, q_log, q_mul, q_rotate, wrap_angle
+
 
 @nb.njit(cache=True, nogil=True)
 def multiply(a, b, out):  # pragma: no cover - compiled
     """Hamilton products ``out[n] = a[n] b[n]``; all ``(N, 4)``."""
     for n in range(a.shape[0]):
-        aw, ax, ay, az = a[n, 0], a[n, 1], a[n, 2], a[n, 3]
-        bw, bx, by, bz = b[n, 0], b[n, 1], b[n, 2], b[n, 3]
-        out[n, 0] = aw * bw - ax * bx - ay * by - az * bz
-        out[n, 1] = aw * bx + ax * bw + ay * bz - az * by
-        out[n, 2] = aw * by - ax * bz + ay * bw + az * bx
-        out[n, 3] = aw * bz + ax * by - ay * bx + az * bw
+        out[n, 0], out[n, 1], out[n, 2], out[n, 3] = q_mul(
+            a[n, 0], a[n, 1], a[n, 2], a[n, 3], b[n, 0], b[n, 1], b[n, 2], b[n, 3])
 
 
 @nb.njit(cache=True, nogil=True)
 def apply(q, v, out):  # pragma: no cover - compiled
     """``out[n] = q[n] (0, v[n]) q[n]⁻¹`` for unit ``q (N, 4)``, ``v (N, 3)``."""
     for n in range(q.shape[0]):
-        w, x, y, z = q[n, 0], q[n, 1], q[n, 2], q[n, 3]
-        vx, vy, vz = v[n, 0], v[n, 1], v[n, 2]
-        tx = 2.0 * (y * vz - z * vy)
-        ty = 2.0 * (z * vx - x * vz)
-        tz = 2.0 * (x * vy - y * vx)
-        out[n, 0] = vx + w * tx + (y * tz - z * ty)
-        out[n, 1] = vy + w * ty + (z * tx - x * tz)
-        out[n, 2] = vz + w * tz + (x * ty - y * tx)
+        out[n, 0], out[n, 1], out[n, 2] = q_rotate(q[n, 0], q[n, 1], q[n, 2], q[n, 3],
+                                                   v[n, 0], v[n, 1], v[n, 2])
 
 
 @nb.njit(cache=True, nogil=True)
@@ -122,23 +114,11 @@ def quat_from_euler(angles, axes, intrinsic, out):  # pragma: no cover - compile
                 aw, ax, ay, az, bw, bx, by, bz = qw, qx, qy, qz, ew, ex, ey, ez
             else:  # q = e * q
                 aw, ax, ay, az, bw, bx, by, bz = ew, ex, ey, ez, qw, qx, qy, qz
-            qw = aw * bw - ax * bx - ay * by - az * bz
-            qx = aw * bx + ax * bw + ay * bz - az * by
-            qy = aw * by - ax * bz + ay * bw + az * bx
-            qz = aw * bz + ax * by - ay * bx + az * bw
+            qw, qx, qy, qz = q_mul(aw, ax, ay, az, bw, bx, by, bz)
         out[n, 0] = qw
         out[n, 1] = qx
         out[n, 2] = qy
         out[n, 3] = qz
-
-
-@nb.njit(cache=True, nogil=True)
-def _wrap(a):  # pragma: no cover - compiled
-    """``a`` in ``(-π, π]``."""
-    a = math.pi - (math.pi - a) % (2.0 * math.pi)
-    if a <= -math.pi:
-        a += 2.0 * math.pi
-    return a
 
 
 @nb.njit(cache=True, nogil=True)
@@ -178,27 +158,17 @@ def euler_from_quat(q, i, j, k, proper, sign, extrinsic, eps, out):  # pragma: n
             first = (half_sum + half_diff if regular else locked) * tb_sign
         if not proper:
             second -= 0.5 * math.pi
-        out[n, 0] = _wrap(first)
-        out[n, 1] = _wrap(second)
-        out[n, 2] = _wrap(third)
+        out[n, 0] = wrap_angle(first)
+        out[n, 1] = wrap_angle(second)
+        out[n, 2] = wrap_angle(third)
     return bad
 
 
 @nb.njit(cache=True, nogil=True)
-def quat_from_rotvec(v, small, out):  # pragma: no cover - compiled
-    """``out (N, 4)`` = exp of rotation vectors ``v (N, 3)``; Taylor series below ``small``."""
+def quat_from_rotvec(v, out):  # pragma: no cover - compiled
+    """``out (N, 4)`` = exp of rotation vectors ``v (N, 3)`` (``q_exp``)."""
     for n in range(v.shape[0]):
-        x, y, z = v[n, 0], v[n, 1], v[n, 2]
-        theta = math.sqrt(x * x + y * y + z * z)
-        if theta < small:
-            t2 = theta * theta
-            s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0
-        else:
-            s = math.sin(0.5 * theta) / theta
-        out[n, 0] = math.cos(0.5 * theta)
-        out[n, 1] = s * x
-        out[n, 2] = s * y
-        out[n, 3] = s * z
+        out[n, 0], out[n, 1], out[n, 2], out[n, 3] = q_exp(v[n, 0], v[n, 1], v[n, 2])
 
 
 @nb.njit(cache=True, nogil=True)
@@ -216,24 +186,15 @@ def _canonical_unit(q, n):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, nogil=True)
-def rotvec_from_quat(q, small, out):  # pragma: no cover - compiled
-    """``out (N, 3)`` = log of ``q (N, 4)`` (made unit and canonical), angle in ``[0, π]``;
-    Taylor series below ``small``; returns the number of bad rows."""
+def rotvec_from_quat(q, out):  # pragma: no cover - compiled
+    """``out (N, 3)`` = log of ``q (N, 4)`` (made unit and canonical, ``q_log``), angle in
+    ``[0, π]``; returns the number of bad rows."""
     bad = 0
     for n in range(q.shape[0]):
         w, x, y, z, ok = _canonical_unit(q, n)
         if not ok:
             bad += 1
-        s = math.sqrt(x * x + y * y + z * z)
-        theta = 2.0 * math.atan2(s, w)
-        if theta < small:
-            t2 = theta * theta
-            scale = 2.0 + t2 / 12.0 + 7.0 * t2 * t2 / 2880.0
-        else:
-            scale = theta / s
-        out[n, 0] = scale * x
-        out[n, 1] = scale * y
-        out[n, 2] = scale * z
+        out[n, 0], out[n, 1], out[n, 2] = q_log(w, x, y, z)
     return bad
 
 
@@ -259,10 +220,7 @@ def swing_twist(q, u, tiny, swing, twist):  # pragma: no cover - compiled
             tw, ts = w / tn, s / tn
         tx, ty, tz = ts * ux, ts * uy, ts * uz
         # swing = q * conj(twist)
-        sw = w * tw + x * tx + y * ty + z * tz
-        sx = -w * tx + x * tw - y * tz + z * ty
-        sy = -w * ty + x * tz + y * tw - z * tx
-        sz = -w * tz - x * ty + y * tx + z * tw
+        sw, sx, sy, sz = q_mul(w, x, y, z, tw, -tx, -ty, -tz)
         along = sx * ux + sy * uy + sz * uz  # rounding left along the axis
         sx, sy, sz = sx - along * ux, sy - along * uy, sz - along * uz
         sn = math.sqrt(sw * sw + sx * sx + sy * sy + sz * sz)

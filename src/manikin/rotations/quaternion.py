@@ -202,7 +202,7 @@ def quat_from_rotvec(rotvec) -> np.ndarray:
     v = check_last(as_float_array(rotvec, "rotvec"), 3, "rotvec")
     shape, dtype, (fv,) = flatten_batch((v, 1, "rotvec"))
     out = np.empty((fv.shape[0], 4), dtype)
-    kernels().quat_from_rotvec(fv, 1e-3, out)
+    kernels().quat_from_rotvec(fv, out)
     return out.reshape((*shape, 4))
 
 
@@ -217,7 +217,7 @@ def rotvec_from_quat(q) -> np.ndarray:
     q = check_last(as_float_array(q, "q"), 4, "q")
     shape, dtype, (fq,) = flatten_batch((q, 1, "q"))
     out = np.empty((fq.shape[0], 3), dtype)
-    if kernels().rotvec_from_quat(fq, 1e-3, out):
+    if kernels().rotvec_from_quat(fq, out):
         from ..errors import ShapeError
 
         raise ShapeError("q: expected non-zero finite quaternions")

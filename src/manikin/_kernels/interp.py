@@ -2,55 +2,24 @@
 
 Arrays: ``values (K, B, 4)`` sign-consistent unit keys (wxyz); ``seg (N,)`` segment index and
 ``h (N,)`` local parameter in [0, 1] of each sample; ``out (N, B, 4)``. The numpy versions in
-``interpolate.py`` / ``splines.py`` (``_evaluate_numpy``) are the references the tests compare
-against. Imported lazily (numba).
+``animation/interpolate.py`` / ``animation/splines.py`` (``_evaluate_numpy``) are the
+references the tests compare against. Imported lazily (numba).
 """
 
 from __future__ import annotations
 
-import math
-
 import numba as nb
 
-_SMALL = 1e-6
-
-
-@nb.njit(cache=True, inline="always")
-def _mul(aw, ax, ay, az, bw, bx, by, bz):  # pragma: no cover - compiled
-    return (aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw)
-
-
-@nb.njit(cache=True, inline="always")
-def _rotvec(w, x, y, z):  # pragma: no cover - compiled
-    s = math.sqrt(x * x + y * y + z * z)
-    if s < _SMALL:
-        ws = w if w != 0.0 else 1.0
-        k = (2.0 / ws) * (1.0 - s * s / (3.0 * ws * ws))
-    else:
-        k = 2.0 * math.atan2(s, w) / s
-    return k * x, k * y, k * z
-
-
-@nb.njit(cache=True, inline="always")
-def _exp(x, y, z):  # pragma: no cover - compiled
-    t = math.sqrt(x * x + y * y + z * z)
-    if t < _SMALL:
-        k = 0.5 - t * t / 48.0
-    else:
-        k = math.sin(0.5 * t) / t
-    return math.cos(0.5 * t), k * x, k * y, k * z
+from .quat import q_exp, q_log_sphere, q_mul
 
 
 @nb.njit(cache=True, inline="always")
 def _slerp(aw, ax, ay, az, bw, bx, by, bz, h):  # pragma: no cover - compiled
     """Geodesic on S³ from a (h = 0, exact) to b."""
-    dw, dx, dy, dz = _mul(aw, -ax, -ay, -az, bw, bx, by, bz)
-    rx, ry, rz = _rotvec(dw, dx, dy, dz)
-    ew, ex, ey, ez = _exp(h * rx, h * ry, h * rz)
-    return _mul(aw, ax, ay, az, ew, ex, ey, ez)
+    dw, dx, dy, dz = q_mul(aw, -ax, -ay, -az, bw, bx, by, bz)
+    rx, ry, rz = q_log_sphere(dw, dx, dy, dz)
+    ew, ex, ey, ez = q_exp(h * rx, h * ry, h * rz)
+    return q_mul(aw, ax, ay, az, ew, ex, ey, ez)
 
 
 @nb.njit(cache=True)
@@ -60,9 +29,9 @@ def eval_exp(values, rv, seg, h, out):  # pragma: no cover - compiled
     for n in range(seg.shape[0]):
         s = seg[n]
         for b in range(values.shape[1]):
-            ew, ex, ey, ez = _exp(h[n] * rv[s, b, 0], h[n] * rv[s, b, 1], h[n] * rv[s, b, 2])
+            ew, ex, ey, ez = q_exp(h[n] * rv[s, b, 0], h[n] * rv[s, b, 1], h[n] * rv[s, b, 2])
             q = values[s, b]
-            out[n, b, 0], out[n, b, 1], out[n, b, 2], out[n, b, 3] = _mul(
+            out[n, b, 0], out[n, b, 1], out[n, b, 2], out[n, b, 3] = q_mul(
                 q[0], q[1], q[2], q[3], ew, ex, ey, ez)
 
 
@@ -79,9 +48,9 @@ def eval_cubic_rotvec(values, coeffs, seg, tau, out):  # pragma: no cover - comp
             x = ((c3[0] * t + c2[0]) * t + c1[0]) * t
             y = ((c3[1] * t + c2[1]) * t + c1[1]) * t
             z = ((c3[2] * t + c2[2]) * t + c1[2]) * t
-            ew, ex, ey, ez = _exp(x, y, z)
+            ew, ex, ey, ez = q_exp(x, y, z)
             q = values[s, b]
-            out[n, b, 0], out[n, b, 1], out[n, b, 2], out[n, b, 3] = _mul(
+            out[n, b, 0], out[n, b, 1], out[n, b, 2], out[n, b, 3] = q_mul(
                 q[0], q[1], q[2], q[3], ew, ex, ey, ez)
 
 
@@ -102,8 +71,8 @@ def eval_bezier(values, rv, ctrl, modes, seg, h, out):  # pragma: no cover - com
                     src[0], src[1], src[2], src[3])
                 continue
             if m == 1:
-                ew, ex, ey, ez = _exp(u * rv[s, b, 0], u * rv[s, b, 1], u * rv[s, b, 2])
-                out[n, b, 0], out[n, b, 1], out[n, b, 2], out[n, b, 3] = _mul(
+                ew, ex, ey, ez = q_exp(u * rv[s, b, 0], u * rv[s, b, 1], u * rv[s, b, 2])
+                out[n, b, 0], out[n, b, 1], out[n, b, 2], out[n, b, 3] = q_mul(
                     a[0], a[1], a[2], a[3], ew, ex, ey, ez)
                 continue
             c = ctrl[s, 0, b]
@@ -126,8 +95,8 @@ def eval_squad(values, rv, inner, seg, h, out):  # pragma: no cover - compiled
         u = h[n]
         for b in range(values.shape[1]):
             a = values[s, b]
-            ew, ex, ey, ez = _exp(u * rv[s, b, 0], u * rv[s, b, 1], u * rv[s, b, 2])
-            p = _mul(a[0], a[1], a[2], a[3], ew, ex, ey, ez)
+            ew, ex, ey, ez = q_exp(u * rv[s, b, 0], u * rv[s, b, 1], u * rv[s, b, 2])
+            p = q_mul(a[0], a[1], a[2], a[3], ew, ex, ey, ez)
             c = inner[s, 0, b]
             e = inner[s, 1, b]
             r = _slerp(c[0], c[1], c[2], c[3], e[0], e[1], e[2], e[3], u)
