@@ -58,6 +58,12 @@ class Motion:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "frame_time", ft)
 
+    @classmethod
+    def rest(cls, skeleton: Skeleton, name: str = "") -> Motion:
+        """One frame of ``skeleton``'s rest pose: how a skeleton is written as a motion."""
+        pose = skeleton.rest_pose()
+        return cls(skeleton, pose.rotations[None], pose.root_position[None], name=name)
+
     @property
     def n_frames(self) -> int:
         return self.rotations.shape[0]

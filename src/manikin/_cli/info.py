@@ -17,10 +17,7 @@ import os
 from pathlib import Path
 
 from ..errors import ManikinError
-
-#: file types read here (the other formats' readers are imported only when used)
-_FILE_SUFFIXES = (".bvh", ".x3d", ".x3dv", ".wrl", ".x3dz", ".x3dvz", ".wrz", ".gltf", ".glb",
-                  ".urdf", ".xml", ".mjcf")
+from ..io.formats import READ_FORMATS as _FILE_SUFFIXES
 
 
 def load_source(source: str):

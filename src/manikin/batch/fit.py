@@ -57,8 +57,10 @@ def _up_rotation(up: str) -> np.ndarray:
 
     if up == "Y":
         return np.eye(3)
-    if up == "Z":  # −90° about X: +Z → +Y, +Y → −Z
-        return np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+    if up == "Z":
+        from ..io.formats import Z_UP_TO_Y_UP_MATRIX
+
+        return np.array(Z_UP_TO_Y_UP_MATRIX)
     raise ManikinError(f"up must be 'Y' or 'Z', got {up!r}")
 
 

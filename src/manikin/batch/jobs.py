@@ -110,20 +110,17 @@ def positions_clip(path, out_dir, key: str) -> dict:
 
 def convert_clip(path, out_dir, key: str, to: str = "bvh", scale: float | None = None,
                  up: str = "Y") -> dict:
-    """``<key>.<to>`` via ``manikin.io.formats`` (axis change, then scale, as ``convert``)."""
-    from ..io.formats import WRITE_FORMATS, change_up, save, scale_motion
+    """``<key>.<to>`` by ``manikin.io.formats.convert`` (axis change, then scale)."""
+    from ..io.formats import WRITE_FORMATS, convert
 
     ext = "." + str(to).lower().lstrip(".")
     if ext not in WRITE_FORMATS:
         raise ManikinError(f"--to {to!r}: cannot write that format; writable: "
                            f"{', '.join(e[1:] for e in WRITE_FORMATS)}")
-    m = _load(path)
-    if str(up).upper() != "Y":
-        m = change_up(m, up)
-    if scale is not None and scale != 1:
-        m = scale_motion(m, scale)
     out = Path(out_dir) / f"{key}{ext}"
-    atomic_save(out, lambda tmp: save(m, tmp))
+    written = []
+    atomic_save(out, lambda tmp: written.append(convert(path, tmp, scale=scale, up=up)))
+    m = written[0]
     return {"clip": key, "output": out.name, "joints": len(m.skeleton.names),
             "frames": m.n_frames, "frame_time": m.frame_time, "duration": m.duration,
             "_outputs": [out.name]}

@@ -24,10 +24,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import ManikinError
+from ..io.formats import CLIP_FORMATS
 from . import jobs as _jobs
 
-#: extensions the batch reads from a folder
-CLIP_EXTENSIONS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb")
+#: extensions the batch reads from a folder (and ``convert`` writes)
+CLIP_EXTENSIONS = CLIP_FORMATS
 
 _OUTPUT_TABLES = ("summary.csv", "failures.csv", "stats.csv")
 
@@ -209,7 +210,8 @@ def run_batch(job: str, inputs, out, *, workers: int | None = None,
     if job == "convert":
         to = str(options.get("to", "")).lower().lstrip(".")
         if not to:
-            raise ManikinError("convert needs an output format: --to bvh|x3d|x3dv|wrl|gltf|glb")
+            raise ManikinError("convert needs an output format: --to "
+                               + "|".join(e[1:] for e in CLIP_EXTENSIONS))
         if "." + to not in CLIP_EXTENSIONS:
             raise ManikinError(f"--to {options['to']!r}: cannot write that format; writable: "
                                f"{', '.join(e[1:] for e in CLIP_EXTENSIONS)}")

@@ -94,6 +94,5 @@ def check_skeleton(skeleton, path):
     """``skeleton`` if its rest pose has finite world positions; else a ``ParseError``."""
     from ..motion import Motion
 
-    rest = skeleton.rest_pose()
-    check_motion(Motion(skeleton, rest.rotations[None], rest.root_position[None]), path)
+    check_motion(Motion.rest(skeleton), path)
     return skeleton

@@ -588,8 +588,7 @@ def format_bvh(motion: Motion | Skeleton, order: str = DEFAULT_ORDER, *,
     had them there; see the module docstring).
     """
     if isinstance(motion, Skeleton):  # its rest pose, one frame
-        rest = motion.rest_pose()
-        motion = Motion(motion, rest.rotations[None], rest.root_position[None], None)
+        motion = Motion.rest(motion)
     if not isinstance(motion, Motion):
         raise ManikinError(f"save_bvh: expected a Motion or a Skeleton, got "
                            f"{type(motion).__name__}")

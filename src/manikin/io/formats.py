@@ -1,25 +1,17 @@
-"""Load and save by file extension, and the conversions ``manikin convert`` applies.
+"""Load and save by file extension (the one table of formats, ``FORMATS``), and the conversions
+``manikin convert`` applies.
 
-=========  =======================================  ==========================
-extension  format                                    read / write
-=========  =======================================  ==========================
-``.bvh``   Biovision hierarchy                       ``Motion`` / ``Motion``
-``.x3d``   H-Anim in X3D 4.0 XML                     ``Motion`` / ``Motion``
-``.x3dv``  H-Anim in X3D ClassicVRML                 ``Motion`` / ``Motion``
-``.wrl``   H-Anim 1.1 PROTOs in VRML97               ``Motion`` / ``Motion``
-``.gltf``  glTF 2.0, embedded buffer                 ``Motion`` / ``Motion``
-``.glb``   glTF 2.0 binary                           ``Motion`` / ``Motion``
-``.urdf``  robot description                         ``Skeleton`` / —
-=========  =======================================  ==========================
-
-A name that is not a file but a built-in model (``humanoid``, ``dog``, ``humanoid:loa=1``...)
-loads as that model's ``Skeleton``. Writers take a ``Motion`` or a ``Skeleton`` (its rest pose).
+Every list of extensions in manikin (the CLI's, the batch's, the studio's) derives from
+``FORMATS``. A name that is not a file but a built-in model (``humanoid``, ``dog``,
+``humanoid:loa=1``...) loads as that model's ``Skeleton``. Writers take a ``Motion``, a
+``Skeleton`` (its rest pose) or an ``animation.Clip``.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -27,10 +19,81 @@ import numpy as np
 from ..errors import ManikinError
 
 __all__ = ["load", "save", "convert", "to_motion", "scale_motion", "resample", "change_up",
-           "READ_FORMATS", "WRITE_FORMATS"]
+           "Format", "FORMATS", "READ_FORMATS", "WRITE_FORMATS", "CLIP_FORMATS", "STUDIO_FORMATS",
+           "Z_UP_TO_Y_UP", "Z_UP_TO_Y_UP_MATRIX"]
 
-READ_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".urdf", ".xml", ".mjcf")
-WRITE_FORMATS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".xml", ".mjcf", ".npy")
+
+@dataclass(frozen=True)
+class Format:
+    """One file format: what it holds and which functions of ``manikin.io`` read and write it.
+
+    kind: ``"motion"`` (a clip of a figure: BVH, MuJoCo ``qpos`` rows), ``"figure"`` (a character
+    with its rest pose and optional animation: H-Anim, glTF) or ``"robot"`` (a kinematic model,
+    +Z up: URDF, MJCF). ``reader`` / ``writer``: ``"module:function"`` in ``manikin.io``,
+    imported on first use (``None``: not read / not written). ``write_as``: what the writer is
+    given: ``"motion"`` (a ``Motion``, a skeleton or clip converted by ``to_motion``), ``"any"``
+    (the object as given), ``"figure"`` (a ``Skeleton`` as given, anything else as a ``Motion``).
+    ``external``: the reader takes ``allow_external``. ``gzip``: the reader also takes gzip'd
+    content under this extension. ``studio``: the studio loads it as a figure; ``studio_export``:
+    the label of the studio's export button for it.
+    """
+
+    name: str
+    kind: str
+    reader: str | None
+    writer: str | None = None
+    write_as: str = "motion"
+    external: bool = False
+    gzip: bool = False
+    studio: bool = False
+    studio_export: str | None = None
+
+    def function(self, which: str):
+        """The reader (``which="reader"``) or writer, imported."""
+        module, name = getattr(self, which).split(":")
+        return getattr(importlib.import_module(f".{module}", __package__), name)
+
+
+_HANIM = dict(kind="figure", reader="hanim:load_hanim", writer="hanim:save_hanim", write_as="any")
+_GLTF = dict(kind="figure", reader="gltf:load_gltf", writer="gltf:save_gltf", write_as="any",
+             external=True, studio=True)
+_MJCF = dict(kind="robot", reader="mjcf:load_mjcf", writer="mjcf:save_mjcf", write_as="figure",
+             external=True)
+
+#: extension -> format, the one registry (order: how the lists below and messages show them)
+FORMATS: dict[str, Format] = {
+    ".bvh": Format("Biovision hierarchy", "motion", "bvh:load_bvh", "bvh:save_bvh",
+                   studio=True, studio_export="BVH"),
+    ".gltf": Format("glTF 2.0, embedded buffer", **_GLTF, studio_export="glTF"),
+    ".glb": Format("glTF 2.0 binary", **_GLTF, studio_export="GLB"),
+    ".x3d": Format("H-Anim in X3D 4.0 XML", **_HANIM, gzip=True, studio=True,
+                   studio_export="X3D"),
+    ".x3dv": Format("H-Anim in X3D ClassicVRML", **_HANIM, gzip=True, studio=True),
+    ".wrl": Format("H-Anim 1.1 PROTOs in VRML97", **_HANIM, gzip=True, studio=True),
+    ".x3dz": Format("gzip'd X3D XML", "figure", "hanim:load_hanim"),
+    ".x3dvz": Format("gzip'd X3D ClassicVRML", "figure", "hanim:load_hanim"),
+    ".wrz": Format("gzip'd VRML97", "figure", "hanim:load_hanim"),
+    ".urdf": Format("robot description (URDF)", "robot", "urdf:load_urdf", studio=True),
+    ".xml": Format("MuJoCo model (MJCF)", **_MJCF),
+    ".mjcf": Format("MuJoCo model (MJCF)", **_MJCF),
+    ".npy": Format("MuJoCo qpos rows of the MJCF model", "motion", None, "mjcf:save_qpos"),
+}
+
+#: extensions ``load`` reads
+READ_FORMATS = tuple(e for e, f in FORMATS.items() if f.reader)
+#: extensions ``save`` writes
+WRITE_FORMATS = tuple(e for e, f in FORMATS.items() if f.writer)
+#: clips read and written both (the batch's inputs and ``--to`` choices)
+CLIP_FORMATS = tuple(e for e, f in FORMATS.items()
+                     if f.reader and f.writer and f.kind in ("motion", "figure"))
+#: what the studio loads as a figure (uploads and ``manikin studio FILE``)
+STUDIO_FORMATS = tuple(e for e, f in FORMATS.items() if f.studio)
+
+#: the turn of a +Z-up figure (URDF, MJCF, Z-up captures) into manikin's +Y-up world: −90°
+#: about X (+Z goes to +Y, +Y to −Z)
+Z_UP_TO_Y_UP = (math.cos(-math.pi / 4), math.sin(-math.pi / 4), 0.0, 0.0)
+#: the same turn as an exact rotation matrix (for positions)
+Z_UP_TO_Y_UP_MATRIX = ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0))
 
 
 def _suffix(path) -> str:
@@ -55,28 +118,13 @@ def load(path, *, allow_external: bool = True, **options):
             return load_model(str(path))
         except ManikinError as exc:
             raise ManikinError(f"{path}: no such file, and not a model name ({exc})") from None
-    if ext == ".bvh":
-        from .bvh import load_bvh
-
-        return load_bvh(p, **options)
-    if ext in (".x3d", ".x3dv", ".wrl", ".x3dz", ".x3dvz", ".wrz"):
-        from .hanim import load_hanim
-
-        return load_hanim(p, **options)
-    if ext in (".gltf", ".glb"):
-        from .gltf import load_gltf
-
-        return load_gltf(p, allow_external=allow_external, **options)
-    if ext == ".urdf":
-        from .urdf import load_urdf
-
-        return load_urdf(p, **options)
-    if ext in (".xml", ".mjcf"):
-        from .mjcf import load_mjcf
-
-        return load_mjcf(p, allow_external=allow_external, **options)
-    raise ManikinError(f"{p}: unknown file type {ext!r}; readable: {', '.join(READ_FORMATS)} "
-                       "or a model name (humanoid, dog)")
+    fmt = FORMATS.get(ext)
+    if fmt is None or fmt.reader is None:
+        raise ManikinError(f"{p}: unknown file type {ext!r}; readable: "
+                           f"{', '.join(READ_FORMATS)} or a model name (humanoid, dog)")
+    if fmt.external:
+        options["allow_external"] = allow_external
+    return fmt.function("reader")(p, **options)
 
 
 def save(motion, path, **options) -> None:
@@ -88,29 +136,13 @@ def save(motion, path, **options) -> None:
 
     p = Path(path)
     ext = _suffix(p)
-    if ext == ".bvh":
-        from .bvh import save_bvh
-
-        save_bvh(to_motion(motion), p, **options)
-    elif ext in (".x3d", ".x3dv", ".wrl"):
-        from .hanim import save_hanim
-
-        save_hanim(motion, p, **options)
-    elif ext in (".gltf", ".glb"):
-        from .gltf import save_gltf
-
-        save_gltf(motion, p, **options)
-    elif ext in (".xml", ".mjcf"):
-        from .mjcf import save_mjcf
-
-        save_mjcf(motion if isinstance(motion, Skeleton) else to_motion(motion), p, **options)
-    elif ext == ".npy":
-        from .mjcf import save_qpos
-
-        save_qpos(to_motion(motion), p, **options)
-    else:
+    fmt = FORMATS.get(ext)
+    if fmt is None or fmt.writer is None:
         raise ManikinError(f"{p}: cannot write {ext or 'files without an extension'!r}; "
                            f"writable: {', '.join(WRITE_FORMATS)}")
+    if fmt.write_as == "motion" or (fmt.write_as == "figure" and not isinstance(motion, Skeleton)):
+        motion = to_motion(motion)
+    fmt.function("writer")(motion, p, **options)
 
 
 def to_motion(obj, fps: float = 30.0):
@@ -129,8 +161,7 @@ def to_motion(obj, fps: float = 30.0):
                 raise ManikinError(f"clip {obj.name!r} carries no skeleton; bake it first")
             return obj.bake(fps=fps)
     if isinstance(obj, Skeleton):
-        rest = obj.rest_pose()
-        return Motion(obj, rest.rotations[None], rest.root_position[None], name=obj.name)
+        return Motion.rest(obj, name=obj.name)
     raise ManikinError(f"expected a Motion or a Skeleton, got {type(obj).__name__}")
 
 
@@ -180,7 +211,7 @@ def change_up(motion, up: str):
     about X (+Z goes to +Y, +Y to −Z); never a swap of components, which would mirror the figure.
     """
     from ..motion import Motion
-    from ..rotations import quat_apply, quat_from_axis_angle, quat_multiply
+    from ..rotations import quat_apply, quat_multiply
     from ..skeleton import Skeleton
 
     up = str(up).upper().lstrip("+")
@@ -188,7 +219,7 @@ def change_up(motion, up: str):
         return motion
     if up != "Z":
         raise ManikinError(f"up must be 'Y' or 'Z', got {up!r}")
-    q = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -math.pi / 2)
+    q = np.array(Z_UP_TO_Y_UP)
     m = to_motion(motion)
     sk = m.skeleton
     root = sk.joints[0]

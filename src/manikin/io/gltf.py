@@ -214,8 +214,7 @@ def gltf_document(motion, *, interpolation: str | None = None, name: str | None 
     if interpolation is None:
         interpolation = "AUTO" if clip is not None else "LINEAR"
     if isinstance(motion, Skeleton):
-        rest = motion.rest_pose()
-        motion = Motion(motion, rest.rotations[None], rest.root_position[None])
+        motion = Motion.rest(motion)
     if not isinstance(motion, Motion):
         raise ManikinError(f"glTF export: expected a Motion or Skeleton, got "
                            f"{type(motion).__name__}")

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ManikinError
+from ..io.formats import STUDIO_FORMATS
 from .camera import FOV, frame_points, keep_above_ground, scene_points
 from .gate import (
     RequestGuard,
@@ -116,8 +117,7 @@ def load_file_figure(state: StudioState, path, x: float, *, name: str | None = N
             rotation = Z_UP_TO_Y_UP
     else:
         raise StudioConfigError(f"{path}: cannot load {ext or 'files without an extension'} "
-                                f"files (the studio reads .bvh, .x3d, .x3dv, .wrl, .gltf, "
-                                f".glb, .urdf)")
+                                f"files (the studio reads {', '.join(STUDIO_FORMATS)})")
     height = skeleton.height()
     scale, note = 1.0, ""
     if height > 3.0:  # not metres: show it at human size, keep the file's units inside

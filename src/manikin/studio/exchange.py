@@ -29,13 +29,14 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ManikinError, ParseError
+from ..io.formats import FORMATS, STUDIO_FORMATS
 from ..motion import Motion
 from .state import StudioError, StudioState
 
 #: export formats offered in the panel: label -> file extension
-EXPORT_FORMATS = {"BVH": ".bvh", "glTF": ".gltf", "GLB": ".glb", "X3D": ".x3d"}
+EXPORT_FORMATS = {f.studio_export: e for e, f in FORMATS.items() if f.studio_export}
 #: extensions an upload may have
-IMPORT_EXTENSIONS = (".bvh", ".x3d", ".x3dv", ".wrl", ".gltf", ".glb", ".urdf")
+IMPORT_EXTENSIONS = STUDIO_FORMATS
 #: the largest upload accepted (bytes), counted both as sent and as expanded (gzip)
 MAX_UPLOAD = 64 * 1024 * 1024
 #: an upload with no new part for this long is dropped (seconds)
@@ -43,7 +44,7 @@ UPLOAD_STALL = 15.0
 #: ... and one slower than this overall (bytes per second, after a 60 s grace) too
 UPLOAD_MIN_RATE = 128 * 1024
 #: extensions whose readers accept gzip'd data (``.x3dz``/``.wrz`` content)
-GZIP_EXTENSIONS = (".x3d", ".x3dv", ".wrl")
+GZIP_EXTENSIONS = tuple(e for e in IMPORT_EXTENSIONS if FORMATS[e].gzip)
 
 
 def figure_motion(state: StudioState, figure_id: str, fps: float = 30.0) -> Motion:
