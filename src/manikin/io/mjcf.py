@@ -53,7 +53,6 @@ import math
 import os
 import warnings
 from dataclasses import dataclass, field
-from xml.parsers import expat
 
 import numpy as np
 
@@ -61,6 +60,7 @@ from ..errors import ParseError, ShapeError, SkeletonError
 from ..rotations.matrix import quat_from_matrix
 from ..rotations.quaternion import quat_apply, quat_from_axis_angle, quat_multiply
 from ..skeleton import EndSite, Joint, Pose, Skeleton
+from ._xml import parse_tree
 
 __all__ = ["load_mjcf", "parse_mjcf", "pose_from_qpos", "qpos_size", "reference_qpos",
            "save_mjcf", "format_mjcf", "save_qpos", "qpos_from_motion"]
@@ -111,39 +111,15 @@ def _read_bytes(path: str, source: str, line: int | None) -> bytes:
 
 
 def _parse_xml(data: bytes | str, source: str, counter: _Counter) -> _Node:
-    parser = expat.ParserCreate()
-    stack: list[_Node] = []
-    root: list[_Node] = []
-
-    def start(tag, attrib):
+    def check(line, depth):
         counter.elements += 1
-        line = parser.CurrentLineNumber
         if counter.elements > MAX_ELEMENTS:
             raise ParseError(f"more than {MAX_ELEMENTS} XML elements", source, line)
-        if len(stack) >= MAX_DEPTH:
+        if depth >= MAX_DEPTH:
             raise ParseError(f"XML nested deeper than {MAX_DEPTH} elements", source, line)
-        node = _Node(tag, dict(attrib), line, source)
-        (stack[-1].children if stack else root).append(node)
-        stack.append(node)
 
-    def end(tag):
-        stack.pop()
-
-    def doctype(*_):
-        raise ParseError("a DTD (<!DOCTYPE>) is not allowed in MJCF", source,
-                         parser.CurrentLineNumber)
-
-    parser.StartElementHandler = start
-    parser.EndElementHandler = end
-    parser.StartDoctypeDeclHandler = doctype
-    try:
-        parser.Parse(data, True)
-    except expat.ExpatError as exc:
-        raise ParseError(f"malformed XML: {expat.ErrorString(exc.code)}", source,
-                         exc.lineno) from None
-    if not root:  # pragma: no cover - expat rejects documents without an element
-        raise ParseError("no XML element found", source)
-    return root[0]
+    return parse_tree(data, source, lambda tag, attrib, line: _Node(tag, attrib, line, source),
+                      check=check, no_doctype="a DTD (<!DOCTYPE>) is not allowed in MJCF")
 
 
 def _expand_includes(node: _Node, folder: str, counter: _Counter, chain: tuple) -> None:

@@ -35,13 +35,13 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from xml.parsers import expat
 
 import numpy as np
 
 from ..errors import ParseError, ShapeError, SkeletonError, UnknownJointError
 from ..skeleton import Joint, Pose, Skeleton
 from ._limits import check_skeleton
+from ._xml import parse_tree
 
 __all__ = [
     "load_urdf",
@@ -74,34 +74,7 @@ class _Node:
 
 
 def _parse_xml(data: bytes | str, source: str) -> _Node:
-    parser = expat.ParserCreate()
-    stack: list[_Node] = []
-    root: list[_Node] = []
-
-    def start(tag, attrib):
-        node = _Node(tag, dict(attrib), parser.CurrentLineNumber)
-        if stack:
-            stack[-1].children.append(node)
-        else:
-            root.append(node)
-        stack.append(node)
-
-    def end(tag):
-        stack.pop()
-
-    parser.StartElementHandler = start
-    parser.EndElementHandler = end
-    try:
-        parser.Parse(data, True)
-    except expat.ExpatError as exc:
-        raise ParseError(f"malformed XML: {expat.ErrorString(exc.code)}", source,
-                         exc.lineno) from None
-    except (LookupError, ValueError) as exc:  # an encoding declaration expat has no codec for
-        raise ParseError(f"unsupported XML encoding: {exc}", source,
-                         parser.CurrentLineNumber or 1) from None
-    if not root:  # pragma: no cover - expat rejects documents without an element
-        raise ParseError("no XML element found", source)
-    return root[0]
+    return parse_tree(data, source, _Node)
 
 
 # ---- attribute parsing ------------------------------------------------------------------------
