@@ -38,9 +38,12 @@ def joint_modes(skeleton) -> tuple[np.ndarray, np.ndarray]:
     balls, cone + twist balls) by their quaternion; ``has_box`` marks ``MODE_BALL`` joints that
     also carry finite per-axis (Euler box) limits.
     """
-    cached = getattr(skeleton, "_manikin_joint_modes", None)
-    if cached is not None:
-        return cached
+    from .skeleton import cached
+
+    return cached(skeleton, "constraints.joint_modes", lambda: _joint_modes(skeleton))
+
+
+def _joint_modes(skeleton) -> tuple[np.ndarray, np.ndarray]:
     J = len(skeleton.names)
     modes = np.zeros(J, np.int64)
     has_box = np.zeros(J, np.bool_)
@@ -59,7 +62,6 @@ def joint_modes(skeleton) -> tuple[np.ndarray, np.ndarray]:
                 has_box[j] = box
     modes.setflags(write=False)
     has_box.setflags(write=False)
-    object.__setattr__(skeleton, "_manikin_joint_modes", (modes, has_box))
     return modes, has_box
 
 

@@ -12,12 +12,15 @@ ranges about the rest pose.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 
 from .errors import SkeletonError, UnknownJointError
+
+T = TypeVar("T")
 
 #: Rotational / translational degrees of freedom of each kind of joint.
 JOINT_KINDS: dict[str, int] = {
@@ -128,6 +131,27 @@ class Skeleton:
     end_sites: tuple[EndSite, ...] = ()
     name: str = ""
     metadata: dict = field(default_factory=dict, compare=False)
+    # the arrays, built from the joints by ``__post_init__`` (not arguments; read-only)
+    names: tuple[str, ...] = field(init=False, repr=False)
+    parents: np.ndarray = field(init=False, repr=False)
+    offsets: np.ndarray = field(init=False, repr=False)
+    kinds: tuple[str, ...] = field(init=False, repr=False)
+    rest_rotations: np.ndarray = field(init=False, repr=False)
+    axes: np.ndarray = field(init=False, repr=False)
+    n_axes: np.ndarray = field(init=False, repr=False)
+    lower: np.ndarray = field(init=False, repr=False)
+    upper: np.ndarray = field(init=False, repr=False)
+    swing: np.ndarray = field(init=False, repr=False)
+    twist_lower: np.ndarray = field(init=False, repr=False)
+    twist_upper: np.ndarray = field(init=False, repr=False)
+    twist_axes: np.ndarray = field(init=False, repr=False)
+    dof: int = field(init=False, repr=False)
+    end_site_names: tuple[str, ...] = field(init=False, repr=False)
+    end_site_parents: np.ndarray = field(init=False, repr=False)
+    end_site_offsets: np.ndarray = field(init=False, repr=False)
+    _index: dict = field(init=False, repr=False)
+    #: derived data, through ``cached`` only (see there)
+    _cache: dict = field(init=False, repr=False)
 
     def __post_init__(self):
         joints = tuple(self.joints)
@@ -140,6 +164,15 @@ class Skeleton:
         object.__setattr__(self, "joints", ordered)
         object.__setattr__(self, "end_sites", tuple(self.end_sites))
         _build_arrays(self)
+        object.__setattr__(self, "_cache", {})
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_cache"] = {}  # derived data is rebuilt where it is needed, never pickled
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
 
     # ---- names and indices -------------------------------------------------------------
     def index(self, name: str) -> int:
@@ -224,12 +257,11 @@ class Skeleton:
     def height(self) -> float:
         """Vertical (+Y) extent of the rest pose, joints and end sites included (computed once:
         the skeleton is immutable)."""
-        h = self.__dict__.get("_height")
-        if h is None:
+        def build():
             pts = self.rest_points()
-            h = float(pts[:, 1].max() - pts[:, 1].min())
-            object.__setattr__(self, "_height", h)
-        return h
+            return float(pts[:, 1].max() - pts[:, 1].min())
+
+        return cached(self, "skeleton.height", build)
 
     def scaled(self, factor: float) -> Skeleton:
         """The same figure with every offset (and prismatic limit) multiplied by ``factor``."""
@@ -252,6 +284,25 @@ class Skeleton:
 
     def __repr__(self) -> str:
         return f"Skeleton({self.name!r}, joints={len(self.names)}, dof={self.dof})"
+
+
+def cached(skeleton: Skeleton, key: str, build: Callable[[], T]) -> T:
+    """``build()``, computed once per skeleton and kept with it: the one way to attach derived
+    data (joint modes, heights, IK problems...) to a ``Skeleton``.
+
+    Rules: a ``Skeleton`` is immutable, so nothing cached from it can go stale and there is no
+    invalidation; the data lives and dies with the skeleton (no global table, no ``id()`` keys);
+    a new skeleton (``scaled``, ``dataclasses.replace``, a reload) starts empty, and a pickled
+    one travels without it. ``key`` names the owner and the thing (``"module.what"``, plus the
+    parameters it depends on); the value is shared by every caller, so it must be immutable
+    (tuples, read-only arrays). ``build`` must be pure: two threads may both run it once.
+    """
+    cache = skeleton._cache
+    try:
+        return cache[key]
+    except KeyError:
+        value = cache[key] = build()
+        return value
 
 
 def _topological(joints: tuple[Joint, ...]) -> tuple[Joint, ...]:
