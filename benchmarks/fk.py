@@ -15,6 +15,7 @@ import sys  # noqa: E402
 import tempfile  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -176,7 +177,11 @@ def bench_latency(rows_out: list) -> None:
         q1 = q[None]
         t_np = time_call(lambda sk=sk, q1=q1, root=root: numpy_fk_batched(sk, q1, root),
                          repeats=7)
-        row = [label, str(sk.dof), str(len(sk.names)), f"{t_m * 1e6:.2f}", f"{t_np * 1e6:.1f}"]
+        model = manikin.FKModel(sk)
+        t_prep = time_call(lambda model=model, q=q, root=root: model(q, root), repeats=7)
+        assert np.array_equal(model(q, root)[1], manikin.forward_kinematics(sk, q, root)[1])
+        row = [label, str(sk.dof), str(len(sk.names)), f"{t_m * 1e6:.2f}",
+               f"{t_prep * 1e6:.2f}", f"{t_np * 1e6:.1f}"]
         if pin is not None:
             model, data = pinocchio_model(sk)
             cfg = pinocchio_q(q1, root[None])[0]
@@ -185,10 +190,99 @@ def bench_latency(rows_out: list) -> None:
             assert np.allclose(data.oMi[len(sk.names)].translation, wp[-1], atol=1e-12)
             t_pin = time_call(lambda model=model, data=data, cfg=cfg:
                               pin.forwardKinematics(model, data, cfg), repeats=7)
-            row += [f"{t_pin * 1e6:.2f}", f"{t_pin / t_m:.2f}x"]
+            row += [f"{t_pin * 1e6:.2f}", f"{t_pin / t_m:.2f}x", f"{t_pin / t_prep:.2f}x"]
         else:
-            row += ["", ""]
+            row += ["", "", ""]
         rows_out.append(row)
+
+
+@nb.njit(cache=True, nogil=True)
+def straightforward_fk(parents, offsets, rotations, roots, out_rotations,
+                       out_positions):  # pragma: no cover - compiled
+    """The peer of issue 12: a plain numba quaternion kernel writing rotations and positions."""
+    for n in range(rotations.shape[0]):
+        for c in range(4):
+            out_rotations[n, 0, c] = rotations[n, 0, c]
+        for c in range(3):
+            out_positions[n, 0, c] = roots[n, c]
+        for j in range(1, rotations.shape[1]):
+            p = parents[j]
+            aw, ax, ay, az = (out_rotations[n, p, 0], out_rotations[n, p, 1],
+                              out_rotations[n, p, 2], out_rotations[n, p, 3])
+            bw, bx, by, bz = (rotations[n, j, 0], rotations[n, j, 1], rotations[n, j, 2],
+                              rotations[n, j, 3])
+            out_rotations[n, j, 0] = aw * bw - ax * bx - ay * by - az * bz
+            out_rotations[n, j, 1] = aw * bx + ax * bw + ay * bz - az * by
+            out_rotations[n, j, 2] = aw * by - ax * bz + ay * bw + az * bx
+            out_rotations[n, j, 3] = aw * bz + ax * by - ay * bx + az * bw
+            vx, vy, vz = offsets[j, 0], offsets[j, 1], offsets[j, 2]
+            tx = 2.0 * (ay * vz - az * vy)
+            ty = 2.0 * (az * vx - ax * vz)
+            tz = 2.0 * (ax * vy - ay * vx)
+            out_positions[n, j, 0] = out_positions[n, p, 0] + vx + aw * tx + (ay * tz - az * ty)
+            out_positions[n, j, 1] = out_positions[n, p, 1] + vy + aw * ty + (az * tx - ax * tz)
+            out_positions[n, j, 2] = out_positions[n, p, 2] + vz + aw * tz + (ax * ty - ay * tx)
+
+
+CAPTURE = Path(__file__).resolve().parent.parent / "tests/data/bvh/cmu_12_01_walk.bvh"
+N_CAPTURE = 100_000
+
+THREADED = """
+import sys, numpy as np
+sys.path.insert(0, {bench!r})
+import manikin
+from common import time_call
+sk = manikin.load_bvh({capture!r}).skeleton
+data = np.load({data!r})
+rot, root, ref = data["rot"], data["root"], data["ref"]
+out = np.empty_like(ref)
+one = time_call(lambda: manikin.forward_positions(sk, rot, root, out=out, threads=1), repeats=5)
+two = time_call(lambda: manikin.forward_positions(sk, rot, root, out=out, threads=2), repeats=5)
+same = bool(np.array_equal(out, ref))
+print(one, two, int(same))
+"""
+
+
+def bench_capture() -> list:
+    """31-joint CMU capture, 100 000 frames (the clip tiled), one thread; then 2 threads."""
+    m = manikin.load_bvh(CAPTURE)
+    sk = m.skeleton
+    reps = -(-N_CAPTURE // m.n_frames)
+    rot = np.ascontiguousarray(np.tile(m.rotations, (reps, 1, 1))[:N_CAPTURE])
+    root = np.ascontiguousarray(np.tile(m.root_positions, (reps, 1))[:N_CAPTURE])
+    J = len(sk.names)
+    peer_r, peer_p = np.empty((N_CAPTURE, J, 4)), np.empty((N_CAPTURE, J, 3))
+    straightforward_fk(sk.parents, sk.offsets, rot, root, peer_r, peer_p)
+    out_r, out_p = np.empty_like(peer_r), np.empty_like(peer_p)
+    manikin.forward_kinematics(sk, rot, root, out=(out_r, out_p))
+    assert np.allclose(out_p, peer_p, atol=1e-12) and np.allclose(out_r, peer_r, atol=1e-12)
+    pos = manikin.forward_positions(sk, rot, root)
+    assert np.array_equal(pos, out_p)
+    t_peer = time_call(lambda: straightforward_fk(sk.parents, sk.offsets, rot, root, peer_r,
+                                                  peer_p), repeats=5)
+    t_fk = time_call(lambda: manikin.forward_kinematics(sk, rot, root, out=(out_r, out_p)),
+                     repeats=5)
+    t_pos = time_call(lambda: manikin.forward_positions(sk, rot, root, out=pos), repeats=5)
+    rows = [["straightforward numba kernel (rotations + positions, reused buffers)",
+             f"{t_peer * 1e3:.1f}", f"{N_CAPTURE / t_peer / 1e6:.2f}", "1.00"],
+            ["manikin `forward_kinematics(out=)`", f"{t_fk * 1e3:.1f}",
+             f"{N_CAPTURE / t_fk / 1e6:.2f}", f"{t_peer / t_fk:.2f}"],
+            ["manikin `forward_positions(out=)`", f"{t_pos * 1e3:.1f}",
+             f"{N_CAPTURE / t_pos / 1e6:.2f}", f"{t_peer / t_pos:.2f}"]]
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(tmp) / "capture.npz"
+        np.savez(data, rot=rot, root=root, ref=out_p)
+        code = THREADED.format(bench=str(Path(__file__).parent), capture=str(CAPTURE),
+                               data=str(data))
+        r = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                           text=True, env=dict(os.environ, NUMBA_NUM_THREADS="2"))
+    one, two, same = r.stdout.split()
+    one, two = float(one), float(two)
+    rows.append(["manikin `forward_positions(out=, threads=2)` (fresh process, 2 threads)",
+                 f"{two * 1e3:.1f}", f"{N_CAPTURE / two / 1e6:.2f}",
+                 f"{t_peer / two:.2f} ({one / two:.2f}x its own one-thread run; same bits: "
+                 f"{'yes' if same == '1' else 'NO'})"])
+    return rows
 
 
 STARTUP = """
@@ -226,6 +320,7 @@ def main(write: bool = False) -> str:
     batched, agree, latency = [], [], []
     bench_batched(batched, agree)
     bench_latency(latency)
+    capture = bench_capture()
     startup = bench_startup()
     md = [
         "## Forward kinematics",
@@ -249,12 +344,26 @@ def main(write: bool = False) -> str:
         "manikin: `forward_kinematics(skeleton, rotations (J, 4), root (3,))` from Python,",
         "validation included; pinocchio: `forwardKinematics(model, data, q)`.",
         "",
-        table(["chain", "DOF", "joints", "manikin", "numpy", "pinocchio", "pinocchio / manikin"],
-              latency),
+        table(["chain", "DOF", "joints", "manikin", "manikin FKModel", "numpy", "pinocchio",
+               "pinocchio / manikin", "pinocchio / FKModel"], latency),
+        "",
+        "`FKModel(skeleton)` is prepared once (like pinocchio's Model/Data pair) and called as",
+        "`model(rotations, root)`, writing into its reused buffer.",
+        "",
+        "### Batched, 31-joint CMU capture, 100 000 frames (ms per call, M frames/s)",
+        "",
+        "`tests/data/bvh/cmu_12_01_walk.bvh` tiled to 100 000 frames; the peer is a plain numba",
+        "quaternion kernel (in `benchmarks/fk.py`) that writes world rotations and positions into",
+        "reused buffers; speed-up = the peer's time over each one's.",
+        "",
+        table(["implementation", "ms", "M frames/s", "speed-up over the peer"], capture),
         "",
         "### Import and first call (ms, fresh process)",
         "",
         table(["", "import manikin", "first FK call"], startup),
+        "",
+        f"Load average at the end of the run: {os.getloadavg()[0]:.1f} on 2 cores (a shared",
+        "machine: compare ratios within one run, not absolute times).",
         "",
         "Machine:",
         "",

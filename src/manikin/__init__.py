@@ -19,6 +19,8 @@ _EXPORTS = {
     "JOINT_KINDS": "skeleton",
     "Motion": "motion",
     "forward_kinematics": "kinematics",
+    "forward_positions": "kinematics",
+    "FKModel": "kinematics",
     "end_site_positions": "kinematics",
     "world_matrices": "kinematics",
     "load_bvh": "io.bvh",

@@ -40,6 +40,10 @@ def compile_kernels(verbose: bool = False) -> float:
         wr, wp = manikin.forward_kinematics(sk, q, np.zeros(3, dtype))
         manikin.end_site_positions(sk, wr, wp)
         manikin.forward_kinematics(sk, q[0], np.zeros(3, dtype))
+        big = np.tile(q[:1], (1100, 1, 1))  # past two chunks: the threaded loops
+        for threads in (None, 2):
+            manikin.forward_kinematics(sk, big, np.zeros(3, dtype), threads=threads)
+            manikin.forward_positions(sk, big, np.zeros(3, dtype), threads=threads)
         rng = np.random.default_rng(0)
         qs = rotations.quat_normalize(rng.normal(size=(4, 4)).astype(dtype))
         rotations.matrix_from_quat(qs)
@@ -50,6 +54,7 @@ def compile_kernels(verbose: bool = False) -> float:
         rotations.quat_from_rotvec(np.zeros((4, 3), dtype))
         rotations.quat_multiply(qs, qs)
         rotations.quat_apply(qs, np.ones((4, 3), dtype))
+    manikin.FKModel(sk)
     step("forward kinematics and rotations")
     pose = sk.rest_pose()
     target = {"toe": manikin.Target(position=(0.15, 0.3, 0.15)),

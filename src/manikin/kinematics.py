@@ -7,12 +7,15 @@ its translation when given); column vectors; wxyz quaternions. Leading dimension
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._kernels import fk as _fk
 from .errors import ShapeError
-from .skeleton import Skeleton
+
+if TYPE_CHECKING:  # the skeleton imports this module (FK of its rest pose): no circle
+    from .skeleton import Skeleton
 
 
 def _float_array(x, name: str, dtype=None) -> np.ndarray:
@@ -28,7 +31,7 @@ _F64 = np.dtype(np.float64)
 
 
 def forward_kinematics(skeleton: Skeleton, rotations, root_positions, translations=None, *,
-                       out=None):
+                       out=None, threads: int | None = None):
     """World rotations and positions of every joint.
 
     rotations: ``(..., J, 4)`` local wxyz rotations (unit).
@@ -36,6 +39,8 @@ def forward_kinematics(skeleton: Skeleton, rotations, root_positions, translatio
     translations: ``(..., J, 3)`` local translations that replace the offsets, or ``None``.
     out: optional ``(world_rotations, world_positions)`` C-contiguous arrays of the result's
         shape and dtype to write into (saves the allocation when called in a loop).
+    threads: split a large batch over up to this many of numba's threads (the same bits as
+        one thread); ``None``: one.
     Returns ``(world_rotations (..., J, 4), world_positions (..., J, 3))`` in the dtype of
     ``rotations`` (float64 unless float32 is given).
     """
@@ -56,6 +61,62 @@ def forward_kinematics(skeleton: Skeleton, rotations, root_positions, translatio
         out_p = np.empty((J, 3))
         _fk.fk_single(skeleton.parents, skeleton.offsets, rotations, root_positions, out_r, out_p)
         return out_r, out_p
+    batch, args = _batch_args(skeleton, rotations, root_positions, translations)
+    dtype = args[2].dtype
+    n = args[2].shape[0]
+    if out is None:
+        out_r = np.empty((n, J, 4), dtype)
+        out_p = np.empty((n, J, 3), dtype)
+    else:
+        out_r, out_p = (_check_out(o, (*batch, J, k), dtype, name).reshape(n, J, k)
+                        for o, k, name in zip(out, (4, 3), ("out[0]", "out[1]"), strict=True))
+    if _threads(threads, n) > 1:
+        _fk.fk_batch_threads(*args, out_r, out_p)
+    else:
+        _fk.fk_batch(*args, out_r, out_p)
+    return out_r.reshape(*batch, J, 4), out_p.reshape(*batch, J, 3)
+
+
+def forward_positions(skeleton: Skeleton, rotations, root_positions, translations=None, *,
+                      out=None, threads: int | None = None) -> np.ndarray:
+    """World positions ``(..., J, 3)`` of every joint: ``forward_kinematics(...)[1]`` with the
+    same bits, faster (the world rotations are never written out). Arguments as
+    ``forward_kinematics``; ``out`` one ``(..., J, 3)`` array."""
+    J = skeleton.parents.shape[0]
+    batch, args = _batch_args(skeleton, rotations, root_positions, translations)
+    n = args[2].shape[0]
+    if out is None:
+        out_p = np.empty((n, J, 3), args[2].dtype)
+    else:
+        out_p = _check_out(out, (*batch, J, 3), args[2].dtype, "out").reshape(n, J, 3)
+    if _threads(threads, n) > 1:
+        _fk.positions_batch_threads(*args, out_p)
+    else:
+        _fk.positions_batch(*args, out_p)
+    return out_p.reshape(*batch, J, 3)
+
+
+def _threads(threads, n: int) -> int:
+    """Threads for a batch of ``n`` poses: ``threads`` (None or 1: one), at most numba's pool
+    and one per ``_fk.CHUNK`` poses; sets numba's thread count (numba keeps it per calling
+    thread)."""
+    if threads is None:
+        return 1
+    if not isinstance(threads, int) or isinstance(threads, bool) or threads < 1:
+        raise ShapeError(f"threads: expected a positive whole number, got {threads!r}")
+    if threads == 1 or n <= _fk.CHUNK:
+        return 1
+    import numba
+
+    k = min(threads, numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(k)
+    return k
+
+
+def _batch_args(skeleton: Skeleton, rotations, root_positions, translations):
+    """``(batch shape, (parents, offsets, rotations (n, J, 4), roots (n, 3), translations,
+    use_translations))`` checked and flattened for the batch kernels."""
+    J = skeleton.parents.shape[0]
     rot = _float_array(rotations, "rotations")
     if rot.ndim < 2 or rot.shape[-2:] != (J, 4):
         raise ShapeError(f"rotations: expected (..., {J}, 4), got {rot.shape}")
@@ -90,14 +151,49 @@ def forward_kinematics(skeleton: Skeleton, rotations, root_positions, translatio
         trans_flat = np.ascontiguousarray(tr.reshape(n, J, 3))
         use_t = True
     offsets = skeleton.offsets if dtype == _F64 else skeleton.offsets.astype(dtype)
-    if out is None:
-        out_r = np.empty((n, J, 4), dtype)
-        out_p = np.empty((n, J, 3), dtype)
-    else:
-        out_r, out_p = (_check_out(o, (*batch, J, k), dtype, name).reshape(n, J, k)
-                        for o, k, name in zip(out, (4, 3), ("out[0]", "out[1]"), strict=True))
-    _fk.fk_batch(skeleton.parents, offsets, rot_flat, root_flat, trans_flat, use_t, out_r, out_p)
-    return out_r.reshape(*batch, J, 4), out_p.reshape(*batch, J, 3)
+    return batch, (skeleton.parents, offsets, rot_flat, root_flat, trans_flat, use_t)
+
+
+class FKModel:
+    """Forward kinematics prepared for one skeleton, with reused output buffers (as
+    pinocchio's ``Model`` / ``Data`` pair): the cheapest call for one float64 pose at a time.
+
+    ``model(rotations (J, 4), root_position (3,))`` computes into ``model.world (J, 7)``
+    (world wxyz, then xyz, per joint) and returns ``(world_rotations (J, 4), world_positions
+    (J, 3))``, views of it that the next call overwrites (copy them to keep them). The inputs
+    must be C-contiguous float64 arrays of those shapes (checked); no translations.
+    """
+
+    def __init__(self, skeleton: Skeleton):
+        J = skeleton.parents.shape[0]
+        static = np.zeros((J, 4))
+        static[:, :3] = skeleton.offsets
+        static[:, 3] = skeleton.parents
+        static.setflags(write=False)
+        self.skeleton = skeleton
+        self.world = np.zeros((J, 7))
+        self.world[:, 0] = 1.0
+        self.world_rotations = self.world[:, :4]
+        self.world_positions = self.world[:, 4:]
+        self._static = static
+        self._shape = (J, 4)
+        kernel = _fk.fk_prepared
+        kernel(static, np.ascontiguousarray(skeleton.rest_rotations), skeleton.offsets[0].copy(),
+               self.world)
+        # the compiled entry point of the one signature skips numba's type dispatch (~1 µs);
+        # the dispatcher itself where numba does not expose it
+        overload = kernel.overloads.get(kernel.signatures[0]) if kernel.signatures else None
+        self._kernel = getattr(overload, "entry_point", kernel)
+
+    def __call__(self, rotations, root_position):
+        if not (type(rotations) is np.ndarray and rotations.shape == self._shape
+                and rotations.dtype == _F64 and rotations.flags.c_contiguous
+                and type(root_position) is np.ndarray and root_position.shape == (3,)
+                and root_position.dtype == _F64 and root_position.flags.c_contiguous):
+            raise ShapeError(f"FKModel: expected C-contiguous float64 rotations {self._shape} "
+                             "and root_position (3,)")
+        self._kernel(self._static, rotations, root_position, self.world)
+        return self.world_rotations, self.world_positions
 
 
 def _check_out(a, shape, dtype, name) -> np.ndarray:

@@ -83,3 +83,85 @@ _NO_TRANSLATIONS = {np.dtype(np.float64): np.zeros((1, 1, 3)),
 def empty_translations(dtype) -> np.ndarray:
     """A placeholder for ``translations`` when a call has none (never read)."""
     return _NO_TRANSLATIONS[np.dtype(dtype)]
+
+
+# ---- prepared models and the positions-only path --------------------------------------------
+
+@nb.njit(cache=True, nogil=True)
+def fk_prepared(static, rotations, root_position, out):  # pragma: no cover - compiled
+    """One pose into ``out (J, 7)`` (world wxyz then xyz per joint); ``static (J, 4)``: the
+    offsets, then the parent index (as a float). Four arguments: the cheapest call."""
+    for c in range(4):
+        out[0, c] = rotations[0, c]
+    for c in range(3):
+        out[0, 4 + c] = root_position[c]
+    for j in range(1, rotations.shape[0]):
+        p = int(static[j, 3])
+        aw, ax, ay, az = out[p, 0], out[p, 1], out[p, 2], out[p, 3]
+        r = q_mul(aw, ax, ay, az, rotations[j, 0], rotations[j, 1], rotations[j, 2],
+                  rotations[j, 3])
+        v = q_rotate(aw, ax, ay, az, static[j, 0], static[j, 1], static[j, 2])
+        out[j, 0] = r[0]
+        out[j, 1] = r[1]
+        out[j, 2] = r[2]
+        out[j, 3] = r[3]
+        out[j, 4] = out[p, 4] + v[0]
+        out[j, 5] = out[p, 5] + v[1]
+        out[j, 6] = out[p, 6] + v[2]
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _positions_pose(parents, offsets, rotations, root_position, world,
+                    out_positions):  # pragma: no cover - compiled
+    """One pose's world positions; the world rotations stay in the scratch ``world (J, 4)``."""
+    for c in range(4):
+        world[0, c] = rotations[0, c]
+    for c in range(3):
+        out_positions[0, c] = root_position[c]
+    for j in range(1, rotations.shape[0]):
+        p = parents[j]
+        aw, ax, ay, az = world[p, 0], world[p, 1], world[p, 2], world[p, 3]
+        world[j, 0], world[j, 1], world[j, 2], world[j, 3] = q_mul(
+            aw, ax, ay, az, rotations[j, 0], rotations[j, 1], rotations[j, 2], rotations[j, 3])
+        _rotate_add(out_positions, j, out_positions, p, aw, ax, ay, az,
+                    offsets[j, 0], offsets[j, 1], offsets[j, 2])
+
+
+@nb.njit(cache=True, nogil=True)
+def positions_batch(parents, offsets, rotations, root_positions, translations,
+                    use_translations, out_positions):  # pragma: no cover - compiled
+    """World positions ``(N, J, 3)`` only: as ``fk_batch`` without writing the rotations."""
+    world = np.empty((rotations.shape[1], 4), rotations.dtype)
+    for n in range(rotations.shape[0]):
+        local = translations[n] if use_translations else offsets
+        _positions_pose(parents, local, rotations[n], root_positions[n], world,
+                        out_positions[n])
+
+
+#: poses per task of the threaded loops (each task allocates one scratch)
+CHUNK = 512
+
+
+@nb.njit(cache=True, nogil=True, parallel=True)
+def fk_batch_threads(parents, offsets, rotations, root_positions, translations,
+                     use_translations, out_rotations, out_positions):  # pragma: no cover
+    """``fk_batch`` over numba's threads (chunks of ``CHUNK`` poses): the same bits."""
+    N = rotations.shape[0]
+    for c in nb.prange((N + CHUNK - 1) // CHUNK):
+        for n in range(c * CHUNK, min(N, (c + 1) * CHUNK)):
+            local = translations[n] if use_translations else offsets
+            _fk_pose(parents, local, rotations[n], root_positions[n], out_rotations[n],
+                     out_positions[n])
+
+
+@nb.njit(cache=True, nogil=True, parallel=True)
+def positions_batch_threads(parents, offsets, rotations, root_positions, translations,
+                            use_translations, out_positions):  # pragma: no cover - compiled
+    """``positions_batch`` over numba's threads: the same bits."""
+    N = rotations.shape[0]
+    for c in nb.prange((N + CHUNK - 1) // CHUNK):
+        world = np.empty((rotations.shape[1], 4), rotations.dtype)
+        for n in range(c * CHUNK, min(N, (c + 1) * CHUNK)):
+            local = translations[n] if use_translations else offsets
+            _positions_pose(parents, local, rotations[n], root_positions[n], world,
+                            out_positions[n])
