@@ -110,32 +110,15 @@ def fk_prepared(static, rotations, root_position, out):  # pragma: no cover - co
         out[j, 6] = out[p, 6] + v[2]
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
-def _positions_pose(parents, offsets, rotations, root_position, world,
-                    out_positions):  # pragma: no cover - compiled
-    """One pose's world positions; the world rotations stay in the scratch ``world (J, 4)``."""
-    for c in range(4):
-        world[0, c] = rotations[0, c]
-    for c in range(3):
-        out_positions[0, c] = root_position[c]
-    for j in range(1, rotations.shape[0]):
-        p = parents[j]
-        aw, ax, ay, az = world[p, 0], world[p, 1], world[p, 2], world[p, 3]
-        world[j, 0], world[j, 1], world[j, 2], world[j, 3] = q_mul(
-            aw, ax, ay, az, rotations[j, 0], rotations[j, 1], rotations[j, 2], rotations[j, 3])
-        _rotate_add(out_positions, j, out_positions, p, aw, ax, ay, az,
-                    offsets[j, 0], offsets[j, 1], offsets[j, 2])
-
-
 @nb.njit(cache=True, nogil=True)
 def positions_batch(parents, offsets, rotations, root_positions, translations,
                     use_translations, out_positions):  # pragma: no cover - compiled
-    """World positions ``(N, J, 3)`` only: as ``fk_batch`` without writing the rotations."""
+    """World positions ``(N, J, 3)`` only: as ``fk_batch``, the world rotations of each pose
+    left in one small scratch ``(J, 4)`` instead of written out."""
     world = np.empty((rotations.shape[1], 4), rotations.dtype)
     for n in range(rotations.shape[0]):
         local = translations[n] if use_translations else offsets
-        _positions_pose(parents, local, rotations[n], root_positions[n], world,
-                        out_positions[n])
+        _fk_pose(parents, local, rotations[n], root_positions[n], world, out_positions[n])
 
 
 #: poses per task of the threaded loops (each task allocates one scratch)
@@ -163,5 +146,4 @@ def positions_batch_threads(parents, offsets, rotations, root_positions, transla
         world = np.empty((rotations.shape[1], 4), rotations.dtype)
         for n in range(c * CHUNK, min(N, (c + 1) * CHUNK)):
             local = translations[n] if use_translations else offsets
-            _positions_pose(parents, local, rotations[n], root_positions[n], world,
-                            out_positions[n])
+            _fk_pose(parents, local, rotations[n], root_positions[n], world, out_positions[n])
