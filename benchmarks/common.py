@@ -16,25 +16,27 @@ def machine_markdown() -> str:
             f"{m['load']:.1f} (a shared machine: compare ratios, not absolute times)")
 
 
-def time_call(fn, *, min_time: float = 0.2, repeats: int = 5) -> float:
-    """Median seconds per call of ``fn()`` over ``repeats`` runs of at least ``min_time`` s."""
+def time_call(fn, *, min_time: float = 0.2, repeats: int = 5, clock=time.perf_counter) -> float:
+    """Median seconds per call of ``fn()`` over ``repeats`` runs of at least ``min_time`` s;
+    ``clock=time.thread_time`` counts the calling thread's CPU time only (time slices taken by
+    other processes on a loaded machine do not count)."""
     fn()  # warm up (compilation, caches)
     n = 1
     while True:
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(n):
             fn()
-        dt = time.perf_counter() - t0
+        dt = clock() - t0
         if dt >= min_time / 4:
             break
         n *= 4
     n = max(1, int(n * (min_time / max(dt, 1e-9)) / 4))
     runs = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(n):
             fn()
-        runs.append((time.perf_counter() - t0) / n)
+        runs.append((clock() - t0) / n)
     return statistics.median(runs)
 
 

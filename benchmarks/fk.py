@@ -13,6 +13,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
+import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numba as nb  # noqa: E402
@@ -173,12 +174,13 @@ def bench_latency(rows_out: list) -> None:
         q = random_rotations(rng, (len(sk.names),))
         root = np.zeros(3)
         t_m = time_call(lambda sk=sk, q=q, root=root: manikin.forward_kinematics(sk, q, root),
-                        repeats=7)
+                        repeats=7, clock=CPU)
         q1 = q[None]
         t_np = time_call(lambda sk=sk, q1=q1, root=root: numpy_fk_batched(sk, q1, root),
                          repeats=7)
         model = manikin.FKModel(sk)
-        t_prep = time_call(lambda model=model, q=q, root=root: model(q, root), repeats=7)
+        t_prep = time_call(lambda model=model, q=q, root=root: model(q, root), repeats=7,
+                           clock=CPU)
         assert np.array_equal(model(q, root)[1], manikin.forward_kinematics(sk, q, root)[1])
         row = [label, str(sk.dof), str(len(sk.names)), f"{t_m * 1e6:.2f}",
                f"{t_prep * 1e6:.2f}", f"{t_np * 1e6:.1f}"]
@@ -189,7 +191,7 @@ def bench_latency(rows_out: list) -> None:
             wp = manikin.forward_kinematics(sk, q, root)[1]
             assert np.allclose(data.oMi[len(sk.names)].translation, wp[-1], atol=1e-12)
             t_pin = time_call(lambda model=model, data=data, cfg=cfg:
-                              pin.forwardKinematics(model, data, cfg), repeats=7)
+                              pin.forwardKinematics(model, data, cfg), repeats=7, clock=CPU)
             row += [f"{t_pin * 1e6:.2f}", f"{t_pin / t_m:.2f}x", f"{t_pin / t_prep:.2f}x"]
         else:
             row += ["", "", ""]
@@ -223,6 +225,9 @@ def straightforward_fk(parents, offsets, rotations, roots, out_rotations,
             out_positions[n, j, 1] = out_positions[n, p, 1] + vy + aw * ty + (az * tx - ax * tz)
             out_positions[n, j, 2] = out_positions[n, p, 2] + vz + aw * tz + (ax * ty - ay * tx)
 
+
+#: the calling thread's CPU time: other processes' time slices on the loaded machine do not count
+CPU = time.thread_time
 
 CAPTURE = Path(__file__).resolve().parent.parent / "tests/data/bvh/cmu_12_01_walk.bvh"
 N_CAPTURE = 100_000
@@ -259,10 +264,11 @@ def bench_capture() -> list:
     pos = manikin.forward_positions(sk, rot, root)
     assert np.array_equal(pos, out_p)
     t_peer = time_call(lambda: straightforward_fk(sk.parents, sk.offsets, rot, root, peer_r,
-                                                  peer_p), repeats=5)
+                                                  peer_p), repeats=5, clock=CPU)
     t_fk = time_call(lambda: manikin.forward_kinematics(sk, rot, root, out=(out_r, out_p)),
-                     repeats=5)
-    t_pos = time_call(lambda: manikin.forward_positions(sk, rot, root, out=pos), repeats=5)
+                     repeats=5, clock=CPU)
+    t_pos = time_call(lambda: manikin.forward_positions(sk, rot, root, out=pos), repeats=5,
+                      clock=CPU)
     rows = [["straightforward numba kernel (rotations + positions, reused buffers)",
              f"{t_peer * 1e3:.1f}", f"{N_CAPTURE / t_peer / 1e6:.2f}", "1.00"],
             ["manikin `forward_kinematics(out=)`", f"{t_fk * 1e3:.1f}",
@@ -342,7 +348,8 @@ def main(write: bool = False) -> str:
         "### Per-call latency, one pose (µs)",
         "",
         "manikin: `forward_kinematics(skeleton, rotations (J, 4), root (3,))` from Python,",
-        "validation included; pinocchio: `forwardKinematics(model, data, q)`.",
+        "validation included; pinocchio: `forwardKinematics(model, data, q)`. Times here and in",
+        "the one-thread rows below are the calling thread's CPU time (`time.thread_time`).",
         "",
         table(["chain", "DOF", "joints", "manikin", "manikin FKModel", "numpy", "pinocchio",
                "pinocchio / manikin", "pinocchio / FKModel"], latency),
