@@ -10,7 +10,7 @@ import pytest
 from ik_figures import BODY_EFFECTORS, arm7, free_chain, reachable
 
 import manikin
-from manikin.constraints import coordinates_from_rotations
+from manikin.constraints import coordinates_from_rotations, within_limits
 from manikin.errors import ManikinError, ShapeError, SkeletonError, UnknownJointError
 from manikin.ik import METHODS, Target, TargetError
 from manikin.kinematics import end_site_positions, forward_kinematics
@@ -150,7 +150,7 @@ def test_end_site_effector_and_weights():
     np.testing.assert_allclose(r.positions[0], hand_position(sk, r.pose), atol=1e-12)
 
 
-@pytest.mark.parametrize("method", ["dls"])
+@pytest.mark.parametrize("method", METHODS)
 def test_pole_picks_the_bend_plane(method):
     sk = arm7()
     target = np.array([0.05, -0.35, 0.25])
@@ -167,11 +167,32 @@ def test_pole_picks_the_bend_plane(method):
     assert sides[0] > 0.02 and sides[1] < -0.02, sides
 
 
-def test_pole_needs_a_jacobian_method():
-    sk = arm7()
-    with pytest.raises(TargetError, match="pole targets need method 'dls'"):
-        manikin.solve_ik(sk, sk.rest_pose(),
-                         {"hand": Target(position=(0, -0.5, 0), pole=(1, 0, 0))}, method="ccd")
+@pytest.mark.parametrize("method", ["vector", "ccd"])
+def test_pole_keeps_an_orientation_target(method):
+    """The swivel toward a pole (the methods without a pole task) turns the elbow and keeps
+    the hand's orientation: the wrist (a ball joint) turns back."""
+    from manikin.models import humanoid
+
+    sk = humanoid()
+    rest = sk.rest_pose()
+    hand, elbow, shoulder = (sk.index(n) for n in ("r_radiocarpal", "r_elbow", "r_shoulder"))
+    WQ, WP = forward_kinematics(sk, rest.rotations, rest.root_position)
+    goal = WP[shoulder] + [-0.05, -0.3, 0.3]  # in front, the elbow bent
+    first = manikin.solve_ik(sk, rest, {"r_radiocarpal": goal}, method="dls",
+                             base="r_shoulder")
+    wq, wp = forward_kinematics(sk, first.pose.rotations, first.pose.root_position)
+    u = (goal - wp[shoulder]) / np.linalg.norm(goal - wp[shoulder])
+    out = wp[elbow] - wp[shoulder]
+    out -= (out @ u) * u
+    # a pole a quarter turn about the shoulder-hand axis from where the elbow is now
+    pole = wp[shoulder] + 0.5 * u + np.cross(u, out) / np.linalg.norm(out)
+    t = Target(position=goal, orientation=wq[hand], pole=pole)
+    r = manikin.solve_ik(sk, first.pose, {"r_radiocarpal": t}, method=method,
+                         base="r_shoulder")
+    assert r.converged and r.orientation_error <= 1e-4 and r.position_error <= 1e-4
+    wp2 = forward_kinematics(sk, r.pose.rotations, r.pose.root_position)[1]
+    assert np.linalg.norm(wp2[elbow] - pole) < np.linalg.norm(wp[elbow] - pole) - 0.02
+    assert within_limits(sk, r.pose.rotations).all()
 
 
 def test_float32_pose_stays_float32():

@@ -89,8 +89,12 @@ def test_layout_change_and_bad_input_after_a_prepared_call(arm):
     with pytest.raises(ShapeError, match=r"expected \(\d+, 4\)"):
         manikin.solve_ik(sk, manikin.Pose(start.rotations[:-1], start.root_position),
                          {TIP: Target(position=p)})
-    with pytest.raises(TargetError, match="pole targets need method 'dls'"):
-        manikin.solve_ik(sk, start, {TIP: Target(position=p, pole=(0, 1, 1))}, method="ccd")
+    # a pole with a method that swivels after its kernel: never prepared, the same answer twice
+    poled = {TIP: Target(position=p, pole=(0, 1, 1))}
+    same(manikin.solve_ik(sk, start, poled, method="ccd"),
+         manikin.solve_ik(sk, start, poled, method="ccd"))
+    with pytest.raises(TargetError, match="pole_joint given without a pole"):
+        Target(position=p, pole_joint="elbow")
     # float32 in, float32 out, on a key prepared with float64
     r32 = manikin.solve_ik(sk, manikin.Pose(start.rotations.astype(np.float32),
                                             start.root_position.astype(np.float32)),

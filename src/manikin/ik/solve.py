@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import weakref
 from collections.abc import Mapping
+from dataclasses import replace
 
 import numpy as np
 
@@ -218,11 +219,17 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
             raise TargetError(f"targets: effector names must be strings, got {n!r}")
     tlist = [as_target(n, targets[n]) for n in names]
     chain = get_chain(skeleton, names, base, frozen, max_chain_length, move_root)
-    if method not in _POLE_METHODS:
-        for n, t in zip(names, tlist, strict=True):
+    # the kernels of dls and natural have a pole task; the others solve without the poles and
+    # then swivel each limb toward its pole (``poles.py``)
+    swivel = method not in _POLE_METHODS and any(t.pole is not None for t in tlist)
+    if swivel:
+        for e, t in enumerate(tlist):
             if t.pole is not None:
-                raise TargetError(f"target {n!r}: pole targets need method 'dls', "
-                                  f"not {method!r}")
+                chain.pole_joints(e, t.pole_joint)  # a clear error for a chain that cannot bend
+        key = None
+        solved = [replace(t, pole=None, pole_joint=None) for t in tlist]
+    else:
+        solved = tlist
     if type(tolerance) is float and 0.0 < tolerance < math.inf:
         tol = tolerance
     else:
@@ -260,7 +267,7 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
         return res
     dtype = pose.rotations.dtype if isinstance(pose.rotations, np.ndarray) else np.float64
     Q, root, off, trans = _pose_arrays(skeleton, pose)
-    tf, ti, has_pos, has_ori = _target_arrays(chain, tlist)
+    tf, ti, has_pos, has_ori = _target_arrays(chain, solved)
     sf, si = chain.static_f, chain.static_i
     fi = fabrik_tree(chain) if method == "fabrik" else _NO_TREE
     code = _CODES[method]
@@ -280,6 +287,11 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
     if status < 0:
         raise ShapeError("pose: rotations, root_position and translations must be finite"
                          if status == -1 else "pose.rotations: zero quaternion")
+    if swivel:
+        from .poles import swivel_to_poles
+
+        positions, pos_err, ori_err = swivel_to_poles(skeleton, chain, Q, root, trans, tlist,
+                                                      tol, otol)
     if (key is not None and type(pose.rotations) is np.ndarray and dtype == np.float64
             and all(type(targets[n]) is Target for n in names)):
         if len(_PREPARED) >= 64:

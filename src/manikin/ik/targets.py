@@ -36,8 +36,9 @@ class Target:
     weight: importance of the position task (≥ 0; rows scale by it).
     orientation_weight: importance of the orientation task (≥ 0; radians vs. chain lengths).
     pole: ``(3,)`` world point that the bend of the chain (the elbow of a hand target, the knee
-        of a foot target) should point to, or ``None``. Used by ``"dls"``; it never stops a
-        solve from converging.
+        of a foot target) should point to, or ``None``. Every method uses it (``"dls"`` and
+        ``"natural"`` as a soft task, the others by a swivel after the solve, ``ik/poles.py``);
+        it never stops a solve from converging.
     pole_joint: the joint that should point to ``pole``; default: the nearest ancestor of the
         effector away from it (the elbow of a wrist).
     """
