@@ -64,7 +64,8 @@ def _up_rotation(up: str) -> np.ndarray:
 
 def fit_motion(motion, name_map=None, *, scale: float | None = None, up: str | None = None,
                stature: float | None = None, tolerance: float = 5.0, limits: bool = True,
-               proportions: str = "target", keep=(), contacts: bool = True) -> FitResult:
+               proportions: str = "target", keep=(), contacts: bool = True,
+               posture: str | None = None) -> FitResult:
     """Retarget ``motion`` onto the H-Anim LOA2 humanoid (see the module docstring).
 
     name_map: a preset name (``"cmu"``, ``"cmu-max"``, ``"lafan1"``, ``"mixamo"``), a JSON path,
@@ -72,13 +73,30 @@ def fit_motion(motion, name_map=None, *, scale: float | None = None, up: str | N
     scale: metres per file unit. up: the capture's up axis (default: from the motion).
     stature: humanoid stature in metres (default: the capture's). tolerance: degrees, for
     ``converged``. limits: hold the humanoid's joint limits. proportions, keep, contacts: as
-    ``manikin.retarget.retarget``.
+    ``manikin.retarget.retarget``. posture: ``"prior"`` moves the humanoid's joints that no
+    capture joint maps to (vertebrae between matched ones, clavicles, neck) toward the pose
+    prior, keeping the matched joints where the retargeting put them
+    (``manikin.ik.posture.settle_motion``: one natural IK solve per frame, slower); default
+    ``None``: as retargeted.
     """
     from ..retarget import retarget
     from ..retarget.quality import segment_errors
 
     r = retarget(motion, "adult", name_map=name_map, scale=scale, up=up, stature=stature,
                  limits=limits, proportions=proportions, keep=keep, contacts=contacts)
+    if posture is not None:
+        if posture != "prior":
+            from ..errors import ManikinError
+
+            raise ManikinError(f"posture: expected None or 'prior', got {posture!r}")
+        from dataclasses import replace
+
+        from ..ik.posture import point_positions, settle_motion
+
+        points = [p[1] for p in r.pairs]
+        m = settle_motion(r.motion, points)
+        r = replace(r, motion=m, positions=point_positions(
+            m.skeleton, m.rotations, m.root_positions, m.translations, points))
     errors = np.linalg.norm(r.positions - r.reference, axis=-1)
     directions = segment_errors(r)
     T = errors.shape[0]

@@ -195,6 +195,9 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
     settle = 1e-3 * step
     stall = 0
     pscale = 1.0  # halved when a step fails, so that a posture step cannot block the tasks
+    # a posture step may raise the task error by a hair: a hundredth of the tolerance in one
+    # row (from a pose that meets its targets exactly, no step could lower the error)
+    slack = 0.5 * (0.01 * tol / S[19][0]) ** 2 + 1e-14
     while it < max_iter:
         it += 1
         jacobian(S, T, WQ, WP, A, Jm)
@@ -228,7 +231,7 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
         P2 = posture_cost(S, A2, WQ2, ref, stiff, upright)
         # the tasks first: accept a step that lowers their error, or one that lowers the posture
         # cost without raising the task error by more than a hair
-        if E2 < E or (P2 < P and E2 <= E * (1.0 + 1e-3) + 1e-14):
+        if E2 < E or (P2 < P and E2 <= E * (1.0 + 1e-3) + slack):
             Q[:] = Q2
             A[:] = A2
             root[:] = root2

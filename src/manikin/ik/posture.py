@@ -101,3 +101,52 @@ def prior_from_motions(skeleton, rotations, meta=None) -> PosePrior:
         std.append(sd)
         n_axes.append(n)
     return PosePrior(names, mean, std, n_axes, meta)
+
+
+
+def point_positions(skeleton, rotations, roots, translations, names) -> np.ndarray:
+    """World positions ``(..., N, 3)`` of joints or end sites ``names``."""
+    from ..kinematics import end_site_positions, forward_kinematics
+
+    WQ, WP = forward_kinematics(skeleton, rotations, roots, translations)
+    sites = list(skeleton.end_site_names)
+    if any(n in sites for n in names):
+        ES = end_site_positions(skeleton, WQ, WP)
+    cols = [WP[..., skeleton.index(n), :] if n in skeleton.names else ES[..., sites.index(n), :]
+            for n in names]
+    return np.stack(cols, axis=-2)
+
+
+def settle_motion(motion, held, *, tolerance: float = 1e-3, max_iterations: int = 40):
+    """``motion`` with the joints no target holds moved toward the pose prior, frame by frame.
+
+    held: joint or end-site names whose world positions are kept (the points a retargeting
+    matched to the capture). Every frame is solved with ``method="natural"``,
+    ``posture="prior"`` from its own pose, targets the held points' positions (within
+    ``tolerance`` metres): the joints between them (the vertebrae between two matched ones,
+    the clavicles, the neck) take the values closest to the prior's mean that keep the held
+    points in place. The root stays put. Returns a new ``Motion`` (the input is unchanged).
+    """
+    from dataclasses import replace
+
+    from ..skeleton import Pose
+    from .solve import solve_ik
+    from .targets import Target
+
+    sk = motion.skeleton
+    known = set(sk.names) | set(sk.end_site_names)
+    names = [n for n in dict.fromkeys(held) if n in known and n != sk.root]
+    if not names:
+        raise ManikinError(f"settle_motion: no held point is a non-root joint or end site of "
+                           f"{sk.name or 'the skeleton'}: {list(held)!r}")
+    rot = np.array(motion.rotations, dtype=np.float64)
+    roots = np.asarray(motion.root_positions, dtype=np.float64)
+    tr = motion.translations
+    P = point_positions(sk, rot, roots, tr, names)
+    for t in range(rot.shape[0]):
+        pose = Pose(rot[t], roots[t], None if tr is None else tr[t])
+        goal = {n: Target(position=P[t, k]) for k, n in enumerate(names)}
+        r = solve_ik(sk, pose, goal, method="natural", posture="prior", tolerance=tolerance,
+                     max_iterations=max_iterations, nudges=0)
+        rot[t] = r.pose.rotations
+    return replace(motion, rotations=rot)
