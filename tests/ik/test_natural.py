@@ -121,3 +121,26 @@ def test_default_method_and_options(adult):
     assert p.converged
     with pytest.raises(ManikinError, match="posture"):
         manikin.solve_ik(adult, rest, t, posture="comfy")
+
+
+def test_balance_keeps_the_centre_of_mass_over_the_feet(adult):
+    from manikin.ik.balance import centre_of_mass, outside, support_polygon
+
+    sk = adult
+    rest = sk.rest_pose()
+    _, WP = _world(sk, rest)
+    goal = {HAND: Target(position=WP[sk.index(HAND)] + [0.0, 0.5, 0.9])}  # far in front
+    polygon = support_polygon(sk, rest)
+    gaps = {}
+    for balance in (False, True):
+        r = manikin.solve_ik(sk, rest, goal, move_root=True, balance=balance)
+        assert r.converged and r.method == "natural"
+        _, WP2 = _world(sk, r.pose)
+        for f in FEET:  # the feet stay planted
+            assert np.linalg.norm(WP2[sk.index(f)] - WP[sk.index(f)]) < 1e-4
+        gaps[balance] = np.linalg.norm(outside(polygon, centre_of_mass(sk, r.pose)[[0, 2]]))
+        assert within_limits(sk, r.pose.rotations).all()
+    assert gaps[False] > 0.03  # without balance the body tips past the toes
+    assert gaps[True] == 0.0  # with it the centre of mass is over the feet
+    with pytest.raises(ManikinError, match="balance"):
+        manikin.solve_ik(sk, rest, goal, balance=True)  # the root must be free

@@ -152,7 +152,7 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
           max_iterations: int | None, step: float | None, base, frozen, max_chain_length,
           move_root, pin_feet: bool | None = None, pin_weight: float = 10.0,
           posture_gain: float = 0.1, prior_weight: float = PRIOR_WEIGHT,
-          upright: float | None = None) -> IKResult:
+          upright: float | None = None, balance: bool = False) -> IKResult:
     """The natural solve (arguments checked by ``solve_ik``; see the module docstring).
 
     pin_feet: hold feet without a target where they are (default: when the root moves).
@@ -160,8 +160,22 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
     per iteration (0: no posture term). prior_weight: where the reference lies between the
     start pose (0: continuity, the least change) and the prior's mean pose (1). upright: share
     of the way to upright per iteration for the root's tilt (default: 0.1 when the root moves
-    and has no orientation target, else 0).
+    and has no orientation target, else 0). balance: with ``move_root=True`` on a humanoid,
+    keep the centre of mass over the support polygon of the feet (``ik/balance.py``).
     """
+    if balance and move_root is True and applies(skeleton):
+        from .balance import balanced
+
+        def again(p, t):
+            return solve(skeleton, p, t, tolerance=tolerance,
+                         orientation_tolerance=orientation_tolerance,
+                         max_iterations=max_iterations, step=step, base=base, frozen=frozen,
+                         max_chain_length=max_chain_length, move_root=move_root,
+                         pin_feet=pin_feet, pin_weight=pin_weight, posture_gain=posture_gain,
+                         prior_weight=prior_weight, upright=upright)
+
+        return balanced(again, skeleton, pose, targets, again(pose, targets), tolerance,
+                        orientation_tolerance)
     names = list(targets)
     tlist = [as_target(n, targets[n]) for n in names]
     user = len(names)

@@ -139,7 +139,7 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
              step: float | None = None, sensitivity: float | None = None, restarts: int = 0,
              nudges: int | None = None, seed=0, base: str | None = None, frozen=(),
              max_chain_length: int | None = None, move_root=False,
-             pin_feet: bool | None = None, posture=None) -> IKResult:
+             pin_feet: bool | None = None, posture=None, balance: bool = False) -> IKResult:
     """Pose ``skeleton`` so that its effectors reach ``targets``, starting from ``pose``.
 
     targets: ``{name: Target(position=..., orientation=..., weight=...)}``; a name is a joint or
@@ -172,6 +172,8 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
         null space of the tasks: ``"start"`` (default: the given pose, the least change, what a
         drag wants), ``"prior"`` (the mean pose of real captures, for poses rebuilt from a few
         points) or a number in [0, 1] between them.
+    balance: ``"natural"`` with ``move_root=True`` only: keep the centre of mass (Dempster's
+        segment masses) over the support polygon of the feet (``ik/balance.py``).
 
     Every joint the solver moves stays inside its limits at every iteration. The input pose is
     never changed. An unreachable target gives the closest pose the solver reaches toward it,
@@ -179,6 +181,14 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
     """
     if method is None:
         method = default_method(skeleton)
+    if balance:
+        if method != "natural" or move_root is not True:
+            raise ManikinError("balance: needs method 'natural' and move_root=True, got "
+                               f"method {method!r}, move_root={move_root!r}")
+        return _solve_checked(skeleton, pose, targets, method, tolerance, orientation_tolerance,
+                              max_iterations, step, sensitivity, restarts, nudges, seed, base,
+                              frozen, max_chain_length, move_root, None, pin_feet, posture,
+                              balance=True)
     # fast path: the same skeleton, effectors and options as an earlier call (a drag, a
     # benchmark, a fitting loop): everything but the pose and the target values was checked
     # and packed then (``_Prepared``)
@@ -205,7 +215,8 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
 
 def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_tolerance,
                    max_iterations, step, sensitivity, restarts, nudges, seed, base, frozen,
-                   max_chain_length, move_root, key, pin_feet=None, posture=None):
+                   max_chain_length, move_root, key, pin_feet=None, posture=None,
+                   balance=False):
     """``solve_ik`` with every argument checked; with a ``key``, prepares the fast path."""
     mod = _MODULES.get(method) if isinstance(method, str) else None
     if mod is None:
@@ -255,7 +266,7 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
                         orientation_tolerance=otol, max_iterations=max_it, step=stp * sens,
                         base=base, frozen=frozen, max_chain_length=max_chain_length,
                         move_root=move_root, pin_feet=pin_feet,
-                        prior_weight=mod.prior_weight(posture))
+                        prior_weight=mod.prior_weight(posture), balance=balance)
         if not res.converged and (restarts or nudges) and move_root is False:
             # short of the targets (out of reach, or a saddle): dls continues from here
             more = _solve_checked(skeleton, res.pose, targets, "dls", tol, otol, None, None,
