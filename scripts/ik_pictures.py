@@ -6,7 +6,9 @@
   from the rest pose, ``method="dls"`` (before) and the default natural method (after), front
   and side views;
 - ``ik_natural_sparse.png``: a real captured pose (CMU 12_01, fitted by ``fit_motion``) and its
-  reconstruction from 3 points (head and wrists) by dls and by the natural method.
+  reconstruction from 3 points (head and wrists) by dls and by the natural method;
+- ``ik_natural_balance.png``: a far forward reach with the pelvis free, without and with
+  ``balance=True`` (side view, the centre of mass and the feet's support on the ground).
 """
 
 from __future__ import annotations
@@ -92,7 +94,34 @@ def sparse():
     fig.savefig(OUT / "ik_natural_sparse.png", dpi=80)
 
 
+def balance():
+    from manikin.ik.balance import centre_of_mass, support_polygon
+
+    sk = humanoid()
+    rest = sk.rest_pose()
+    _, P = forward_kinematics(sk, rest.rotations, rest.root_position)
+    goal = P[sk.index("r_radiocarpal")] + [0.0, 0.5, 0.9]
+    t = {"r_radiocarpal": Target(position=goal)}
+    poly = support_polygon(sk, rest)
+    fig, axes = plt.subplots(1, 2, figsize=(8, 5))
+    for ax, bal in zip(axes, (False, True), strict=True):
+        r = manikin.solve_ik(sk, rest, t, move_root=True, balance=bal)
+        draw(ax, sk, rest, "side", "0.85")
+        draw(ax, sk, r.pose, "side", "tab:blue" if bal else "tab:orange", [goal])
+        com = centre_of_mass(sk, r.pose)
+        ax.plot([poly[:, 1].min(), poly[:, 1].max()], [0.0, 0.0], color="black", lw=5,
+                solid_capstyle="butt", label="support (feet)")
+        ax.plot([com[2], com[2]], [0.0, com[1]], ":", color="crimson")
+        ax.plot(com[2], com[1], "s", color="crimson", ms=7, label="centre of mass")
+        ax.set_title("balance=True (after)" if bal else "without balance (before)", fontsize=10)
+        ax.legend(loc="lower right", fontsize=8)
+    fig.suptitle("Reaching 90 cm forward, pelvis free (side view; grey: the start pose)")
+    fig.tight_layout()
+    fig.savefig(OUT / "ik_natural_balance.png", dpi=80)
+
+
 if __name__ == "__main__":
     raise_hand()
     sparse()
-    print("wrote docs/img/ik_natural_raise.png, docs/img/ik_natural_sparse.png")
+    balance()
+    print("wrote docs/img/ik_natural_raise.png, ik_natural_sparse.png, ik_natural_balance.png")
