@@ -50,8 +50,8 @@ def test_raising_a_hand_moves_the_arm_not_the_body(adult, move_root):
 
 
 @pytest.mark.xfail(strict=True, reason="known gap (docs/ik.md): where the hand passes the "
-                   "edge of its reach the trunk's lean changes by up to ~10 cm per drag frame "
-                   "at the other hand's fingertips")
+                   "edge of its reach the body jumps 5-15 cm per drag frame (the exact reach "
+                   "folds there; dls and the Jacobian transpose jump as far)")
 def test_dragging_beyond_reach_leans_smoothly(adult):
     sk = adult
     rest = sk.rest_pose()
