@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import weakref
 from collections.abc import Mapping
+from dataclasses import replace
 
 import numpy as np
 
@@ -138,7 +139,7 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
              step: float | None = None, sensitivity: float | None = None, restarts: int = 0,
              nudges: int | None = None, seed=0, base: str | None = None, frozen=(),
              max_chain_length: int | None = None, move_root=False,
-             pin_feet: bool | None = None, posture=None) -> IKResult:
+             pin_feet: bool | None = None, posture=None, balance: bool = False) -> IKResult:
     """Pose ``skeleton`` so that its effectors reach ``targets``, starting from ``pose``.
 
     targets: ``{name: Target(position=..., orientation=..., weight=...)}``; a name is a joint or
@@ -171,6 +172,8 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
         null space of the tasks: ``"start"`` (default: the given pose, the least change, what a
         drag wants), ``"prior"`` (the mean pose of real captures, for poses rebuilt from a few
         points) or a number in [0, 1] between them.
+    balance: ``"natural"`` with ``move_root=True`` only: keep the centre of mass (Dempster's
+        segment masses) over the support polygon of the feet (``ik/balance.py``).
 
     Every joint the solver moves stays inside its limits at every iteration. The input pose is
     never changed. An unreachable target gives the closest pose the solver reaches toward it,
@@ -178,6 +181,14 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
     """
     if method is None:
         method = default_method(skeleton)
+    if balance:
+        if method != "natural" or move_root is not True:
+            raise ManikinError("balance: needs method 'natural' and move_root=True, got "
+                               f"method {method!r}, move_root={move_root!r}")
+        return _solve_checked(skeleton, pose, targets, method, tolerance, orientation_tolerance,
+                              max_iterations, step, sensitivity, restarts, nudges, seed, base,
+                              frozen, max_chain_length, move_root, None, pin_feet, posture,
+                              balance=True)
     # fast path: the same skeleton, effectors and options as an earlier call (a drag, a
     # benchmark, a fitting loop): everything but the pose and the target values was checked
     # and packed then (``_Prepared``)
@@ -204,7 +215,8 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
 
 def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_tolerance,
                    max_iterations, step, sensitivity, restarts, nudges, seed, base, frozen,
-                   max_chain_length, move_root, key, pin_feet=None, posture=None):
+                   max_chain_length, move_root, key, pin_feet=None, posture=None,
+                   balance=False):
     """``solve_ik`` with every argument checked; with a ``key``, prepares the fast path."""
     mod = _MODULES.get(method) if isinstance(method, str) else None
     if mod is None:
@@ -218,11 +230,17 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
             raise TargetError(f"targets: effector names must be strings, got {n!r}")
     tlist = [as_target(n, targets[n]) for n in names]
     chain = get_chain(skeleton, names, base, frozen, max_chain_length, move_root)
-    if method not in _POLE_METHODS:
-        for n, t in zip(names, tlist, strict=True):
+    # the kernels of dls and natural have a pole task; the others solve without the poles and
+    # then swivel each limb toward its pole (``poles.py``)
+    swivel = method not in _POLE_METHODS and any(t.pole is not None for t in tlist)
+    if swivel:
+        for e, t in enumerate(tlist):
             if t.pole is not None:
-                raise TargetError(f"target {n!r}: pole targets need method 'dls', "
-                                  f"not {method!r}")
+                chain.pole_joints(e, t.pole_joint)  # a clear error for a chain that cannot bend
+        key = None
+        solved = [replace(t, pole=None, pole_joint=None) for t in tlist]
+    else:
+        solved = tlist
     if type(tolerance) is float and 0.0 < tolerance < math.inf:
         tol = tolerance
     else:
@@ -248,7 +266,7 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
                         orientation_tolerance=otol, max_iterations=max_it, step=stp * sens,
                         base=base, frozen=frozen, max_chain_length=max_chain_length,
                         move_root=move_root, pin_feet=pin_feet,
-                        prior_weight=mod.prior_weight(posture))
+                        prior_weight=mod.prior_weight(posture), balance=balance)
         if not res.converged and (restarts or nudges) and move_root is False:
             # short of the targets (out of reach, or a saddle): dls continues from here
             more = _solve_checked(skeleton, res.pose, targets, "dls", tol, otol, None, None,
@@ -260,7 +278,7 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
         return res
     dtype = pose.rotations.dtype if isinstance(pose.rotations, np.ndarray) else np.float64
     Q, root, off, trans = _pose_arrays(skeleton, pose)
-    tf, ti, has_pos, has_ori = _target_arrays(chain, tlist)
+    tf, ti, has_pos, has_ori = _target_arrays(chain, solved)
     sf, si = chain.static_f, chain.static_i
     fi = fabrik_tree(chain) if method == "fabrik" else _NO_TREE
     code = _CODES[method]
@@ -280,6 +298,11 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
     if status < 0:
         raise ShapeError("pose: rotations, root_position and translations must be finite"
                          if status == -1 else "pose.rotations: zero quaternion")
+    if swivel:
+        from .poles import swivel_to_poles
+
+        positions, pos_err, ori_err = swivel_to_poles(skeleton, chain, Q, root, trans, tlist,
+                                                      tol, otol)
     if (key is not None and type(pose.rotations) is np.ndarray and dtype == np.float64
             and all(type(targets[n]) is Target for n in names)):
         if len(_PREPARED) >= 64:
