@@ -18,7 +18,7 @@ from studio_figures import make_dog, make_humanoid  # noqa: E402
 from manikin.studio.app import add_on_ground  # noqa: E402
 from manikin.studio.exchange import export_bytes, import_upload  # noqa: E402
 from manikin.studio.ikdrag import IKDrag, to_world  # noqa: E402
-from manikin.studio.keyframes import build_clip, mirror_names, mirror_pose, ticks_text  # noqa: E402
+from manikin.studio.keyframes import build_clip, mirror_names, mirror_pose  # noqa: E402
 from manikin.studio.persistence import load_project, save_project  # noqa: E402
 from manikin.studio.scene import display_points  # noqa: E402
 from manikin.studio.state import StudioError, StudioState  # noqa: E402
@@ -267,11 +267,6 @@ def test_export_reads_back_and_bad_upload_changes_nothing(tmp_path):
     fig, _ = import_upload(st, "../../walk me.bvh", data, x=3.0, workdir=tmp_path)
     assert fig.source == {"upload": "walk me.bvh"} and fig.clip is not None
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".upload")]
-
-
-def test_ticks_text_marks_keys_and_now():
-    t = ticks_text([0.0, 1.0], 2.0, now=0.5, width=8)
-    assert t == "|◆·▲·◆····|"
 
 
 def test_to_world_inverts_to_figure_units():

@@ -197,6 +197,7 @@ class Studio:
         self._play_thread: threading.Thread | None = None
         self._owner_labels: dict[str, object] = {}
         self.display = "body"  # how every figure is drawn (scene.DISPLAYS), shared by all
+        self.onion = None  # timeline.OnionSkins, made in start()
 
     # ---- lifecycle ----------------------------------------------------------------------
     @property
@@ -258,6 +259,9 @@ class Studio:
         self.state.add_listener(self._on_state_change)
         for fig in self.state.figures():
             self._create_view(fig)
+        from .timeline import OnionSkins
+
+        self.onion = OnionSkins(server.scene)
         server.on_client_connect(self._on_connect)
         server.on_client_disconnect(self._on_disconnect)
         self._render_thread = threading.Thread(target=self._render_loop, name="manikin-render",
@@ -429,6 +433,7 @@ class Studio:
                 elif fig is not None:
                     view.update(fig)
             self._update_owner_labels(figures)
+            self.onion.update(self.state, figures)
         self.push_count += 1
         changed = dirty - {""}
         for session in list(self.sessions.values()):
@@ -463,47 +468,13 @@ class Studio:
                 label.position = top
 
     def _play_loop(self) -> None:
-        """Advance the clips of figures whose session has Play on (one clock for all): a
-        loaded clip by frames, keyframes by ``Clip.sample`` at the elapsed time, 30 times a
-        second."""
+        """Advance every playing figure by the elapsed time, 30 times a second
+        (``timeline.Player``: each figure on its own clock, keys or loaded clip)."""
+        from .timeline import Player
+
+        player = Player(self.state)
         last = time.perf_counter()
         while not self._stopping.wait(1.0 / 30.0):
             now = time.perf_counter()
-            dt, last = now - last, now
-            keyed: dict[str, object] = {}
-            for session in list(self.sessions.values()):
-                try:
-                    fid = session.playing_keys()
-                except Exception:  # a session being torn down
-                    continue
-                if fid is not None:
-                    keyed.setdefault(fid, []).append(session)
-            for fid, sessions in keyed.items():
-                try:
-                    fig = self.state.figure(fid)
-                    t = fig.time + dt
-                    if not fig.loop and t >= fig.duration:
-                        t = fig.duration
-                        for session in sessions:
-                            session.stop_playing()
-                    elif fig.loop and t >= fig.duration:
-                        t = t % fig.duration
-                    with self.state.acting(sessions[0].client.client_id):
-                        self.state.set_time(fid, t)
-                except ManikinError:
-                    for session in sessions:
-                        session.stop_playing()
-            playing = set()
-            for session in list(self.sessions.values()):
-                fid = session.playing_figure()
-                if fid is not None:
-                    playing.add(fid)
-            for fid in playing:
-                try:
-                    fig = self.state.figure(fid)
-                except ManikinError:
-                    continue
-                if fig.clip is None:
-                    continue
-                step = max(1, round((1.0 / 30.0) / fig.clip.frame_time))
-                self.state.set_frame(fid, fig.frame + step)
+            player.advance(now - last)
+            last = now

@@ -1,4 +1,4 @@
-"""Keyframes, mirroring and the timeline text of the studio: pure functions over arrays.
+"""Keyframes and mirroring in the studio: pure functions over arrays.
 
 A figure's keys are ``Key(time, rotations (J, 4), root_position (3,))`` records (whole poses);
 ``build_clip`` turns them into a ``manikin.animation.Clip`` (one rotation track per joint, one
@@ -63,17 +63,6 @@ def build_clip(skeleton: Skeleton, keys, method: str = "slerp", loop: bool = Fal
     if duration is not None:
         duration = max(float(duration), float(times[-1]))
     return Clip(name, tracks, duration=duration, loop=bool(loop), skeleton=skeleton)
-
-
-def ticks_text(times, duration: float, now: float | None = None, width: int = 40) -> str:
-    """A text timeline: ``|`` ends, ``◆`` at each key, ``▲`` at ``now``, ``·`` elsewhere."""
-    duration = max(float(duration), 1e-9)
-    cells = ["·"] * (width + 1)
-    if now is not None:
-        cells[int(round(min(max(now / duration, 0.0), 1.0) * width))] = "▲"
-    for t in times:
-        cells[int(round(min(max(t / duration, 0.0), 1.0) * width))] = "◆"
-    return "|" + "".join(cells) + "|"
 
 
 # ---- mirroring ------------------------------------------------------------------------------

@@ -19,8 +19,6 @@ import numpy as np
 from . import posing
 from .ikdrag import IK_METHODS, PRECISIONS, IKDrag
 from .interaction import BallDrag, JointGizmo, JointRings, SelectionMarker
-from .keyframes import METHODS as INTERPOLATIONS
-from .keyframes import ticks_text
 from .menu import Menu3D
 from .names import friendly_name, joint_option, option_joint
 from .state import StudioError, StudioState
@@ -112,12 +110,13 @@ class ClientSession:
         self.reset_btn.on_click(self._on_reset)
         self.clip_folder = gui.add_folder("Clip")
         with self.clip_folder:
-            self.frame_slider = gui.add_slider("Frame", 0, 1, 1, 0)
-            self.play_cb = gui.add_checkbox("Play", initial_value=False)
+            self.frame_slider = gui.add_slider("Frame", 0, 1, 1, 0)  # played from the timeline
         self.frame_slider.on_update(self._on_frame)
         self.clip_folder.visible = False
         self._build_ik_panel(gui)
-        self._build_timeline(gui)
+        from .timeline import TimelinePanel
+
+        self.timeline = TimelinePanel(self, gui)
         self._build_library(gui)
         self._build_avatar(gui)
         self._build_exchange(gui)
@@ -220,13 +219,6 @@ class ClientSession:
             return sel, self.state.figure(sel.figure_id)
         except StudioError:
             return None, None
-
-    def playing_figure(self) -> str | None:
-        """The figure whose clip this client is playing, if any."""
-        if not self.play_cb.value:
-            return None
-        sel, fig = self._selected()
-        return fig.id if fig is not None and fig.clip is not None else None
 
     # ---- commands from the widgets -------
     def select(self, figure_id: str | None, joint: int | None) -> None:
@@ -558,87 +550,12 @@ class ClientSession:
         if self.ik_readout.content != text:
             self.ik_readout.content = text
 
-    # ---- timeline -------
-    def _build_timeline(self, gui) -> None:
-        with gui.add_folder("Timeline", expand_by_default=True):
-            self.time_slider = gui.add_slider("Time (s)", 0.0, 2.0, 0.01, 0.0)
-            self.ticks_md = gui.add_markdown("`no keys`")
-            self.set_key_btn = gui.add_button("Set key")
-            self.delete_key_btn = gui.add_button("Delete key")
-            self.interp_dd = gui.add_dropdown("Interpolation", INTERPOLATIONS,
-                                              initial_value="slerp")
-            self.length_num = gui.add_number("Length (s)", 2.0, min=0.1, step=0.1)
-            self.play_keys_cb = gui.add_checkbox("Play keys", initial_value=False)
-            self.loop_cb = gui.add_checkbox("Loop", initial_value=False)
-        self.time_slider.on_update(self._on_time)
-        self.set_key_btn.on_click(lambda e: self.set_key())
-        self.delete_key_btn.on_click(lambda e: self.delete_key())
-        self.interp_dd.on_update(self._on_interp)
-        self.length_num.on_update(self._on_length)
-        self.loop_cb.on_update(self._on_loop)
-
+    # ---- timeline (``timeline.py``) -------
     def set_key(self):
-        fid = self._selected_figure_id()
-        return None if fid is None else self._do(self.state.set_key, fid)
-
-    def delete_key(self):
-        fid = self._selected_figure_id()
-        return None if fid is None else self._do(self.state.delete_key, fid)
+        return self.timeline.set_key()
 
     def scrub(self, t: float):
-        fid = self._selected_figure_id()
-        return None if fid is None else self._do(self.state.set_time, fid, float(t))
-
-    def _on_time(self, event) -> None:
-        if event.client is not None:
-            self.scrub(float(self.time_slider.value))
-
-    def _on_interp(self, event) -> None:
-        fid = self._selected_figure_id()
-        if event.client is not None and fid is not None:
-            self._do(self.state.set_interpolation, fid, self.interp_dd.value)
-
-    def _on_length(self, event) -> None:
-        fid = self._selected_figure_id()
-        if event.client is not None and fid is not None:
-            try:
-                self._do(self.state.set_duration, fid, float(self.length_num.value))
-            except (TypeError, ValueError):
-                pass
-
-    def _on_loop(self, event) -> None:
-        fid = self._selected_figure_id()
-        if event.client is not None and fid is not None:
-            self._do(self.state.set_loop, fid, bool(self.loop_cb.value))
-
-    def playing_keys(self) -> str | None:
-        """The figure whose keys this client is playing, if any."""
-        if not self.play_keys_cb.value:
-            return None
-        sel, fig = self._selected()
-        return fig.id if fig is not None and fig.keys else None
-
-    def stop_playing(self) -> None:
-        if self.play_keys_cb.value:
-            self.play_keys_cb.value = False
-
-    def _refresh_timeline(self, fig) -> None:
-        d = float(fig.duration)
-        if abs(float(self.time_slider.max) - d) > 1e-9:
-            self.time_slider.max = d
-        if abs(float(self.time_slider.value) - fig.time) > 1e-6:
-            self.time_slider.value = round(fig.time, 4)
-        times = [k.time for k in fig.keys]
-        text = (f"`{ticks_text(times, d, fig.time)}`  \n" + (
-            "keys at " + ", ".join(f"{t:.2f}" for t in times) + " s" if times else "no keys"))
-        if self.ticks_md.content != text:
-            self.ticks_md.content = text
-        if self.interp_dd.value != fig.interpolation:
-            self.interp_dd.value = fig.interpolation
-        if bool(self.loop_cb.value) != fig.loop:
-            self.loop_cb.value = fig.loop
-        if self.length_num.value is None or abs(float(self.length_num.value) - d) > 1e-9:
-            self.length_num.value = round(d, 4)
+        return self.timeline.scrub(t)
 
     # ---- pose library -------
     def _build_library(self, gui) -> None:
@@ -815,7 +732,7 @@ class ClientSession:
         if fig is None:
             return
         self._refresh_ik(fig, sel)
-        self._refresh_timeline(fig)
+        self.timeline.refresh(fig, sel.joint)
         self._refresh_avatar(fig)
 
     def close(self) -> None:

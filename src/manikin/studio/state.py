@@ -160,6 +160,8 @@ class StudioState:
         self._claims: dict[str, tuple[int, str]] = {}
         self._clips: dict[str, tuple] = {}
         self._history: dict[int, History] = {}
+        self._playing: set[str] = set()  # figures playing (``set_playing``), shared by all
+        self._onion: set[str] = set()  # figures drawn with onion skins (``set_onion``)
 
     # ---- reading ------------------------------------------------------------------------
     def figures(self) -> list[Figure]:
@@ -711,6 +713,65 @@ class StudioState:
                 self._commit(replace(fig, pose=pose, angles=angles, time=t))
         self._notify({figure_id})
         return t
+
+    def move_key(self, figure_id: str, time: float, new_time: float,
+                 within: float = 0.5 / 30) -> float:
+        """Move the key nearest ``time`` (within ``within`` s) to ``new_time`` (one undo step;
+        refused onto another key); returns the new time."""
+        from .keyframes import KEY_EPS
+
+        t = float(new_time)
+        if not np.isfinite(t) or t < 0:
+            raise StudioError(f"key time must be a finite number >= 0, got {new_time!r}")
+        with self.lock:
+            fig = self.figure(figure_id)
+            if not fig.keys:
+                raise StudioError(f"figure {fig.name!r} has no keys")
+            key = min(fig.keys, key=lambda k: abs(k.time - float(time)))
+            if abs(key.time - float(time)) > within:
+                raise StudioError(f"no key at {float(time):.3f} s (keys at "
+                                  f"{', '.join(f'{k.time:.3f}' for k in fig.keys)} s)")
+            if any(k is not key and abs(k.time - t) <= KEY_EPS for k in fig.keys):
+                raise StudioError(f"a key is already at {t:.3f} s on {fig.name}")
+            moved = replace(key, time=t)
+            keys = [moved if k is key else k for k in fig.keys]
+            self._commit(self._keys_changed(fig, keys),
+                         f"move key {key.time:.2f} -> {t:.2f} s on {fig.name}")
+        self._notify({figure_id})
+        return t
+
+    # ---- playback and onion skins: per figure, shared by every user, not undoable edits ----
+    def set_playing(self, figure_id: str, playing: bool) -> None:
+        """Start or stop the figure's own playback (its keys, else its loaded clip)."""
+        with self.lock:
+            fig = self.figure(figure_id)
+            self.check_edit(figure_id)
+            if playing:
+                if not fig.keys and fig.clip is None:
+                    raise StudioError(f"figure {fig.name!r} has no keys or clip to play")
+                self._playing.add(figure_id)
+            else:
+                self._playing.discard(figure_id)
+            self.version += 1
+        self._notify({figure_id})
+
+    def playing(self) -> set[str]:
+        """The figures playing now."""
+        with self.lock:
+            self._playing &= set(self._figures)
+            return set(self._playing)
+
+    def set_onion(self, figure_id: str, on: bool) -> None:
+        """Draw (or stop drawing) ghosts of the figure at its neighbouring keys."""
+        with self.lock:
+            self.figure(figure_id)
+            (self._onion.add if on else self._onion.discard)(figure_id)
+            self.version += 1
+        self._notify({figure_id})
+
+    def onion(self, figure_id: str) -> bool:
+        with self.lock:
+            return figure_id in self._onion and figure_id in self._figures
 
     def clear_keys(self, figure_id: str) -> None:
         with self.lock:
