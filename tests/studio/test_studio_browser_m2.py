@@ -178,7 +178,7 @@ def test_keys_play_export_and_a_bad_upload(browser, studio, tmp_path):
         wait_for(lambda: len(session._dof_handles) > 0, what="sliders")
         press(page, "Set key")  # key 1 at 0 s: the rest pose
         wait_for(lambda: len(studio.state.figure("child").keys) == 1, what="key 1")
-        tbox = slider_input(page, session.time_slider)
+        tbox = slider_input(page, session.timeline.time_slider)
         tbox.fill("1")
         tbox.press("Enter")
         wait_for(lambda: abs(studio.state.figure("child").time - 1.0) < 1e-9, what="t = 1")
@@ -206,14 +206,14 @@ def test_keys_play_export_and_a_bad_upload(browser, studio, tmp_path):
         tbox.fill("0")
         tbox.press("Enter")
         wait_for(lambda: studio.state.figure("child").time == 0.0, what="rewind")
-        page.get_by_text("Play keys").click()
+        press(page, "Play")
         seen = wait_for(lambda: 0.05 < studio.state.figure("child").time < 0.95 and
                         studio.state.figure("child"), what="playback in between")
         want = build_clip(seen.skeleton, seen.keys, "squad").sample(seen.time, seen.skeleton)
         dots = np.abs(np.sum(seen.pose.rotations * np.asarray(want.rotations), axis=1))
         np.testing.assert_allclose(dots, 1.0, atol=1e-12)
         wait_for(lambda: studio.state.figure("child").time == studio.state.figure(
-            "child").duration and not session.play_keys_cb.value, what="the end of the clip")
+            "child").duration and "child" not in studio.state.playing(), what="the end of the clip")
 
         # export the keys as BVH: a download that the BVH reader loads back
         page.get_by_text("Export / import", exact=True).click()

@@ -31,8 +31,8 @@ CLIP_SAMPLES = 400
 #: curve colours by DOF (X red, Y green, Z blue, like the rings)
 CURVE_COLORS = ("#d9453b", "#2f9e44", "#1c6fd1")
 KEY_COLOR, SELECTED_COLOR, NOW_COLOR = "#7a7a7a", "#e8a200", "#222222"
-#: onion-skin ghosts: the previous key's pose warm, the next key's cool, see-through
-GHOST_COLORS = {"previous": (235, 105, 50), "next": (40, 170, 200)}
+#: onion-skin ghosts: the previous key's pose pink, the next key's lime (hues no figure has)
+GHOST_COLORS = {"previous": (230, 60, 170), "next": (120, 200, 40)}
 GHOST_OPACITY = 0.4
 #: while a figure plays, its chart is pushed at most this often per browser (seconds)
 PLOT_INTERVAL = 0.1
