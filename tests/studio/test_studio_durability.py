@@ -71,6 +71,7 @@ def test_every_kind_of_edit_is_journaled_and_replays_exactly(tmp_path):
         st.set_key("adult", 0.5)
         st.set_key("adult", 1.0)
         st.delete_key("adult", 0.5)
+        st.move_key("adult", 1.0, 1.25)
         st.set_interpolation("adult", "nlerp")
         st.set_loop("adult", True)
         st.set_time("adult", 0.25)

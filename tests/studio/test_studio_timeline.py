@@ -17,9 +17,11 @@ sys.path.insert(0, os.path.dirname(__file__))
 from test_studio_editing import family  # noqa: E402
 
 from manikin.studio.app import load_file_figure  # noqa: E402
-from manikin.studio.scene import figure_geometry  # noqa: E402
+from manikin.studio.body import body_shapes  # noqa: E402
+from manikin.studio.scene import body_instances, figure_geometry  # noqa: E402
 from manikin.studio.state import StudioError  # noqa: E402
 from manikin.studio.timeline import (  # noqa: E402
+    GHOST_INSET,
     Player,
     ghost_geometry,
     joint_curves,
@@ -142,9 +144,15 @@ def test_neighbour_keys_and_ghost_poses():
     st.set_time("adult", 1.0)
     fig = st.figure("adult")
     _, bp, bq, _ = figure_geometry(fig)
-    gp, gq, gs = ghost_geometry(st.figure("adult"), keys[1])
+    gp, gq, gs = ghost_geometry(st.figure("adult"), keys[1])  # no body shapes: bones
     np.testing.assert_allclose(gp, bp, atol=1e-6)
     np.testing.assert_allclose(np.abs(np.sum(gq * bq, axis=1)), 1.0, atol=1e-6)
+    shapes = body_shapes(fig.skeleton)
+    wq, wp, ws = body_instances(shapes, fig)
+    gp_, gq_, gs_ = ghost_geometry(fig, keys[1], shapes)  # the body's ellipsoids, inset
+    np.testing.assert_allclose(gp_, wp, atol=1e-6)
+    np.testing.assert_allclose(np.abs(np.sum(gq_ * wq, axis=1)), 1.0, atol=1e-6)
+    np.testing.assert_allclose(gs_, ws * GHOST_INSET, rtol=1e-6)
     st.set_time("adult", 0.5)
     gp2, _, _ = ghost_geometry(st.figure("adult"), keys[1])
     np.testing.assert_array_equal(gp2, gp)  # the ghost does not follow the current pose

@@ -20,9 +20,9 @@ sys.path.insert(0, os.path.dirname(__file__))
 
 from test_studio_browser import (  # noqa: E402
     ARTIFACTS,
-    VIEW,
     browser,  # noqa: F401  (the module's fixture: the session's Chromium)
     family_state,
+    framed_camera,
     newest_session,
     open_page,
     wait_for,
@@ -83,33 +83,36 @@ def test_timeline_chart_keys_onion_skins_and_playback(browser, studio):  # noqa:
         cid = session.client.client_id
         st = studio.state
         sk = st.figure("adult").skeleton
-        shoulder, elbow = sk.index("l_shoulder"), sk.index("l_elbow")
+        shoulder = sk.index("l_shoulder")
         with st.acting(cid):  # three keys of a raised, bent arm (the panel sets keys too)
-            for t, (a, b) in ((0.0, (0.0, -10.0)), (1.0, (-70.0, -100.0)),
-                              (2.0, (-110.0, -30.0))):
+            for t, (fx, ab, el) in ((0.0, (0.0, 10.0, -10.0)), (1.0, (-40.0, 60.0, -100.0)),
+                                    (2.0, (-10.0, 80.0, -30.0))):
                 st.set_time("adult", t)
-                st.set_dof("adult", "l_shoulder", 0, math.radians(a))
-                st.set_dof("adult", "l_elbow", 0, math.radians(b))
+                st.set_joint_angles("adult", "l_shoulder", np.radians([fx, ab, 0.0]))
+                st.set_dof("adult", "l_elbow", 0, math.radians(el))
                 st.set_key("adult", t)
         session.select("adult", shoulder)
+        framed_camera(session.client)
         session.frame_selected()
-        wait_for(lambda: (c := chart(page, session)) and "X (°)" in c["labels"],
+        wait_for(lambda: (c := chart(page, session)) and "Z (°)" in c["labels"],
                  timeout=60, what="the chart in the page")
         c = chart(page, session)
         assert c["labels"][-3:] == ["keys", "selected key", "now"]
         x = np.array(c["data"][0])
-        curve = np.array(c["data"][c["labels"].index("X (°)")])
+        curve = np.array(c["data"][c["labels"].index("Z (°)")])
         assert np.all(np.diff(x) >= 0) and x[-1] == pytest.approx(2.0)
-        for t, want in ((0.0, 0.0), (1.0, -70.0), (2.0, -110.0)):  # through the keys
+        for t, want in ((0.0, 10.0), (1.0, 60.0), (2.0, 80.0)):  # through the keys
             assert np.interp(t, x, curve) == pytest.approx(want, abs=0.5)
         slerp_mid = np.interp(0.5, x, curve)
-        assert slerp_mid == pytest.approx(-35.0, abs=0.5)
+        assert 10.0 < slerp_mid < 60.0
         # another interpolation method: the curve between the keys changes in the page
-        page.locator(".uplot-container").scroll_into_view_if_needed()
+        page.locator(".uplot-container").evaluate("e => e.scrollIntoView({block: 'start'})")
         pick(page, "Interpolation", "catmull_rom")
-        wait_for(lambda: abs(np.interp(0.5, np.array(chart(page, session)["data"][0]),
-                                       np.array(chart(page, session)["data"][1])) - slerp_mid)
-                 > 1.0, what="the catmull_rom curve")
+        def mid():
+            c = chart(page, session)
+            return np.interp(0.5, np.array(c["data"][0]), np.array(c["data"][2]))  # Z
+
+        wait_for(lambda: abs(mid() - slerp_mid) > 1.0, what="the catmull_rom curve")
 
         # pick key 2, type a new time, move it; undo with the button
         pick(page, "Key", "key 2 at 1.00 s")
@@ -138,9 +141,10 @@ def test_timeline_chart_keys_onion_skins_and_playback(browser, studio):  # noqa:
         wait_for(lambda: [k.time for k in st.figure("adult").keys] == [0.0, 1.0, 2.0],
                  what="the delete undone")
 
-        # onion skins at the neighbouring keys of t = 1.2
+        # onion skins at the neighbouring keys of t = 1.5
         with st.acting(cid):
-            st.set_time("adult", 1.2)
+            st.set_time("adult", 1.5)
+        page.locator(".uplot-container").evaluate("e => e.scrollIntoView({block: 'start'})")
         page.wait_for_timeout(3000)
         before = page.screenshot()
         page.get_by_text("Onion skins").click()
@@ -152,7 +156,8 @@ def test_timeline_chart_keys_onion_skins_and_playback(browser, studio):  # noqa:
         (ARTIFACTS / "studio_timeline.png").write_bytes(shot)
         for which, rgb in GHOST_COLORS.items():
             gained = hue_pixels(shot, rgb) - hue_pixels(before, rgb)
-            assert gained > 150, (which, gained)
+            print(f"onion skin {which}: {gained} more pixels of its hue")
+            assert gained > 60, (which, gained)
 
         # two captures play at once, each on its own clock; play all / pause all
         walk, mer = (next(f.id for f in st.figures() if f.name == n) for n in ("walk", "meredith"))

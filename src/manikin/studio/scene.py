@@ -131,6 +131,20 @@ def figure_geometry(figure: Figure, start=None, end=None, points=None):
     return jp, a, quat_from_z_to(u), scales
 
 
+def body_instances(shapes, figure: Figure, points=None):
+    """Body instances ``(wxyz, positions, scales)`` of ``shapes`` (``body.body_shapes``) in
+    drawn world coordinates: the drawn joint frames already hold the display turn, so only the
+    scale is applied here."""
+    from ..rotations.quaternion import quat_apply, quat_multiply
+
+    jp, _, wr = display_points(figure) if points is None else points
+    sh, s = shapes, figure.display_scale
+    r = wr[sh.joint]
+    pos = jp[sh.joint] + quat_apply(r, sh.offset * s)
+    return (quat_multiply(r, sh.rotation).astype(np.float32), pos.astype(np.float32),
+            (sh.semi * s).astype(np.float32))
+
+
 class FigureView:
     """The viser nodes of one figure: ``/figures/<id>/joints`` and ``/figures/<id>/bones``."""
 
@@ -238,16 +252,7 @@ class FigureView:
         return 0.6 if self.display == "body" else 1.0
 
     def _body(self, figure: Figure, points):
-        """Body instances ``(wxyz, positions, scales)`` in drawn world coordinates: the drawn
-        joint frames already hold the display turn, so only the scale is applied here."""
-        from ..rotations.quaternion import quat_apply, quat_multiply
-
-        jp, _, wr = points
-        sh, s = self.shapes, figure.display_scale
-        r = wr[sh.joint]
-        pos = jp[sh.joint] + quat_apply(r, sh.offset * s)
-        return (quat_multiply(r, sh.rotation).astype(np.float32), pos.astype(np.float32),
-                (sh.semi * s).astype(np.float32))
+        return body_instances(self.shapes, figure, points)
 
     def set_display(self, display: str) -> None:
         if display not in DISPLAYS:

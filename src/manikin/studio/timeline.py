@@ -22,6 +22,7 @@ import numpy as np
 from ..errors import ManikinError
 from ..skeleton import Pose
 from .keyframes import KEY_EPS
+from .names import friendly_name
 from .state import Figure, StudioError
 
 #: samples of a curve across the timeline (plus two at each key, the selected key and now)
@@ -34,6 +35,9 @@ KEY_COLOR, SELECTED_COLOR, NOW_COLOR = "#7a7a7a", "#e8a200", "#222222"
 #: onion-skin ghosts: the previous key's pose pink, the next key's lime (hues no figure has)
 GHOST_COLORS = {"previous": (230, 60, 170), "next": (120, 200, 40)}
 GHOST_OPACITY = 0.4
+#: ghost ellipsoids are this much smaller than the body's, so a ghost hides inside the figure
+#: where the key's pose is the current one (no flicker of coinciding surfaces)
+GHOST_INSET = 0.97
 #: while a figure plays, its chart is pushed at most this often per browser (seconds)
 PLOT_INTERVAL = 0.1
 _NO_KEY = "(no keys)"
@@ -144,15 +148,17 @@ def plot_data(times, degrees, labels, key_times, selected: float | None, now: fl
     return tuple(data), tuple(series), y_range
 
 
-def ghost_geometry(fig: Figure, key):
-    """The bones of ``fig`` posed as ``key``: drawn positions ``(B, 3)``, wxyz ``(B, 4)`` and
-    scales ``(B, 3)`` of thin cylinders (``scene.figure_geometry``)."""
-    from .scene import figure_geometry
+def ghost_geometry(fig: Figure, key, shapes=None):
+    """``fig`` posed as ``key``, as instances ``(positions (N, 3), wxyz (N, 4), scales
+    (N, 3))`` in drawn world coordinates: the body's ellipsoids (``shapes``, from
+    ``body.body_shapes``), or without shapes the skeleton's bones as thin cylinders."""
+    from .scene import body_instances, figure_geometry
 
     posed = replace(fig, pose=Pose(key.rotations, key.root_position, fig.pose.translations))
+    if shapes is not None and len(shapes.joint):  # a little inside: only what moved shows
+        q, p, s = body_instances(shapes, posed)
+        return p, q, s * np.float32(GHOST_INSET)
     _, bp, bq, bs = figure_geometry(posed)
-    bs = bs.copy()
-    bs[:, :2] *= 0.7
     return bp.astype(np.float32), bq.astype(np.float32), bs.astype(np.float32)
 
 
@@ -219,15 +225,21 @@ def play_all(state, on: bool = True) -> list[str]:
 # ---- onion skins: shared scene nodes ---------------------------------------------------------
 class OnionSkins:
     """Ghosts of every figure with onion skins on (``StudioState.onion``): one batched
-    see-through cylinder mesh per ghost (previous and next key), redrawn only when the key
-    it shows changes."""
+    see-through mesh per ghost (previous and next key) of the body's ellipsoids (bones for a
+    figure without body shapes), redrawn only when the key it shows changes."""
 
     def __init__(self, scene):
-        from .scene import CYLINDER
-
         self.scene = scene
-        self.verts, self.faces = CYLINDER
         self.nodes: dict[tuple[str, str], tuple] = {}  # (figure, which) -> (handle, sig)
+        self._shapes: dict[int, tuple] = {}  # id(skeleton) -> (skeleton, body shapes)
+
+    def shapes(self, skeleton):
+        from .body import body_shapes
+
+        got = self._shapes.get(id(skeleton))
+        if got is None or got[0] is not skeleton:
+            got = self._shapes[id(skeleton)] = (skeleton, body_shapes(skeleton))
+        return got[1]
 
     def update(self, state, figures: dict) -> None:
         want = {}
@@ -245,7 +257,8 @@ class OnionSkins:
             if node is not None and node[1][0] is sig[0] and node[1][1] is sig[1] \
                     and node[1][2:] == sig[2:]:
                 continue
-            bp, bq, bs = ghost_geometry(fig, key)
+            shapes = self.shapes(fig.skeleton)
+            bp, bq, bs = ghost_geometry(fig, key, shapes)
             if node is not None and node[1][1] is fig.skeleton:
                 handle = node[0]
                 handle.batched_positions, handle.batched_wxyzs = bp, bq
@@ -253,8 +266,11 @@ class OnionSkins:
             else:
                 if node is not None:
                     node[0].remove()
+                from .scene import BODY_SPHERE, CYLINDER
+
+                verts, faces = BODY_SPHERE if len(shapes.joint) else CYLINDER
                 handle = self.scene.add_batched_meshes_simple(
-                    f"/onion/{fid}/{which}", self.verts, self.faces, bq, bp,
+                    f"/onion/{fid}/{which}", verts, faces, bq, bp,
                     batched_scales=bs, batched_colors=GHOST_COLORS[which],
                     opacity=GHOST_OPACITY, lod="off", cast_shadow=False,
                     receive_shadow=False)
@@ -476,10 +492,11 @@ class TimelinePanel:
         end = float(fig.duration) if fig.keys else float(times[-1])
         data, series, y_range = plot_data(times, degrees, labels, [k.time for k in fig.keys],
                                           self.selected_key, now)
-        title = f"{fig.skeleton.names[joint]}: angles over time"
+        title = f"{friendly_name(fig.skeleton.names[joint])}: angles (°) over time (s)"
         if tuple(s.get("label") for s in self.plot.series) != tuple(s["label"] for s in series):
             self.plot.series = series
-        scales = {"x": {"time": False, "range": (0.0, max(end, 1e-3))},
+        pad = 0.02 * max(end, 1e-3)  # the lines at the first and last key stay inside
+        scales = {"x": {"time": False, "range": (-pad, max(end, 1e-3) + pad)},
                   "y": {"range": y_range}}
         if self.plot.scales != scales:
             self.plot.scales = scales
