@@ -54,6 +54,13 @@ def studio():
     s.stop()
 
 
+def press_while_playing(page, label):
+    """Click a button while captures play: on 2 loaded cores software WebGL then draws a frame
+    every few seconds, too slow for Playwright's stable-position wait (the button does not move:
+    its box was measured constant while playing); the click is still a real mouse click."""
+    page.get_by_role("button", name=label, exact=True).click(force=True, timeout=120000)
+
+
 def chart(page, session):
     return page.evaluate(READ_CHART, session.timeline.plot._impl.uuid)
 
@@ -166,23 +173,23 @@ def test_timeline_chart_keys_onion_skins_and_playback(browser, studio):  # noqa:
         wait_for(lambda: walk in st.playing(), what="walk playing")
         session.select(mer, 0)
         wait_for(lambda: session.timeline.play_btn.label == "Play", what="meredith's button")
-        press(page, "Play")
+        press_while_playing(page, "Play")
         wait_for(lambda: st.playing() == {walk, mer}, what="both playing")
         f0 = (st.figure(walk).frame, st.figure(mer).frame)
         wait_for(lambda: st.figure(walk).frame > f0[0] + 5 and st.figure(mer).frame > f0[1] + 5,
                  what="both advancing")
-        press(page, "Pause")  # meredith, the selected one
+        press_while_playing(page, "Pause")  # meredith, the selected one
         wait_for(lambda: st.playing() == {walk}, what="meredith paused")
         held = st.figure(mer).frame
         w = st.figure(walk).frame
         wait_for(lambda: st.figure(walk).frame > w + 5, what="walk still advancing")
         assert st.figure(mer).frame == held
-        press(page, "Pause all")
+        press_while_playing(page, "Pause all")
         wait_for(lambda: not st.playing(), what="all paused")
         st.set_loop("adult", True)  # so that it is still playing when we look
-        press(page, "Play all")
+        press_while_playing(page, "Play all")
         wait_for(lambda: st.playing() == {walk, mer, "adult"}, what="all playing")
-        press(page, "Pause all")
+        press_while_playing(page, "Pause all")
         wait_for(lambda: not st.playing(), what="all paused again")
     finally:
         ctx.close()
