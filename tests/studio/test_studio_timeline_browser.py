@@ -27,7 +27,6 @@ from test_studio_browser import (  # noqa: E402
     open_page,
     wait_for,
 )
-from test_studio_browser_m2 import pick, press  # noqa: E402
 
 from manikin.studio.app import Studio, load_file_figure  # noqa: E402
 from manikin.studio.camera import PANEL_PX  # noqa: E402
@@ -54,11 +53,17 @@ def studio():
     s.stop()
 
 
-def press_while_playing(page, label):
-    """Click a button while captures play: on 2 loaded cores software WebGL then draws a frame
-    every few seconds, too slow for Playwright's stable-position wait (the button does not move:
-    its box was measured constant while playing); the click is still a real mouse click."""
+def press(page, label):
+    """Click a button. On 2 cores shared with other jobs, software WebGL draws a frame every
+    few seconds (worse while captures play), too slow for Playwright's wait for a stable
+    position; the panel does not move meanwhile, so the click skips that wait (``force``). It
+    is still a real mouse click on the button."""
     page.get_by_role("button", name=label, exact=True).click(force=True, timeout=120000)
+
+
+def pick(page, label, option):
+    page.get_by_role("combobox", name=label).click(force=True, timeout=120000)
+    page.get_by_role("option", name=option, exact=True).click(force=True, timeout=120000)
 
 
 def chart(page, session):
@@ -173,23 +178,23 @@ def test_timeline_chart_keys_onion_skins_and_playback(browser, studio):  # noqa:
         wait_for(lambda: walk in st.playing(), what="walk playing")
         session.select(mer, 0)
         wait_for(lambda: session.timeline.play_btn.label == "Play", what="meredith's button")
-        press_while_playing(page, "Play")
+        press(page, "Play")
         wait_for(lambda: st.playing() == {walk, mer}, what="both playing")
         f0 = (st.figure(walk).frame, st.figure(mer).frame)
         wait_for(lambda: st.figure(walk).frame > f0[0] + 5 and st.figure(mer).frame > f0[1] + 5,
                  what="both advancing")
-        press_while_playing(page, "Pause")  # meredith, the selected one
+        press(page, "Pause")  # meredith, the selected one
         wait_for(lambda: st.playing() == {walk}, what="meredith paused")
         held = st.figure(mer).frame
         w = st.figure(walk).frame
         wait_for(lambda: st.figure(walk).frame > w + 5, what="walk still advancing")
         assert st.figure(mer).frame == held
-        press_while_playing(page, "Pause all")
+        press(page, "Pause all")
         wait_for(lambda: not st.playing(), what="all paused")
         st.set_loop("adult", True)  # so that it is still playing when we look
-        press_while_playing(page, "Play all")
+        press(page, "Play all")
         wait_for(lambda: st.playing() == {walk, mer, "adult"}, what="all playing")
-        press_while_playing(page, "Pause all")
+        press(page, "Pause all")
         wait_for(lambda: not st.playing(), what="all paused again")
     finally:
         ctx.close()
