@@ -90,6 +90,7 @@ def hue_pixels(png: bytes, rgb, tol_deg: float = 12.0) -> int:
 
 def test_timeline_chart_keys_onion_skins_and_playback(browser, studio):  # noqa: F811
     ctx, page = open_page(browser, studio.url, cheap=False)
+    page.set_default_timeout(120000)  # a loaded machine: seconds per frame
     try:
         session = newest_session(studio)
         cid = session.client.client_id
