@@ -364,6 +364,7 @@ def test_save_stop_restart_restores_the_scene(browser, tmp_path):
         box.press("Enter")
         wait_for(lambda: abs(first.state.figure("dog").angles[j, 0] - math.radians(12.5))
                  < 1e-9, what="the edit")
+        page.get_by_role("tab", name="Files").click()
         page.get_by_role("button", name="Save project").click()
         wait_for(lambda: (project / "scene.json").exists(), what="the save")
         page.get_by_text("Saved to").wait_for(timeout=30000)

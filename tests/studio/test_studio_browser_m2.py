@@ -55,6 +55,11 @@ def pick(page, label, option):
     page.get_by_role("option", name=option, exact=True).click()
 
 
+def tab(page, label):
+    """Show one of the panel's tabs."""
+    page.get_by_role("tab", name=label).click()
+
+
 def press(page, label):
     page.get_by_role("button", name=label, exact=True).click()
 
@@ -176,17 +181,20 @@ def test_keys_play_export_and_a_bad_upload(browser, studio, tmp_path):
         e = fig.skeleton.index("l_elbow")
         session.select("child", e)
         wait_for(lambda: len(session._dof_handles) > 0, what="sliders")
+        tab(page, "Animate")
         press(page, "Set key")  # key 1 at 0 s: the rest pose
         wait_for(lambda: len(studio.state.figure("child").keys) == 1, what="key 1")
         tbox = slider_input(page, session.time_slider)
         tbox.fill("1")
         tbox.press("Enter")
         wait_for(lambda: abs(studio.state.figure("child").time - 1.0) < 1e-9, what="t = 1")
+        tab(page, "Pose")
         box = slider_input(page, session._dof_handles[0])
         box.fill("-100")
         box.press("Enter")
         wait_for(lambda: abs(studio.state.figure("child").angles[e, 0] - math.radians(-100))
                  < 1e-6, what="the elbow bent")
+        tab(page, "Animate")
         press(page, "Set key")
         wait_for(lambda: len(studio.state.figure("child").keys) == 2, what="key 2")
         page.get_by_text("keys at 0.00, 1.00 s").wait_for(timeout=30000)
@@ -216,7 +224,7 @@ def test_keys_play_export_and_a_bad_upload(browser, studio, tmp_path):
             "child").duration and not session.play_keys_cb.value, what="the end of the clip")
 
         # export the keys as BVH: a download that the BVH reader loads back
-        page.get_by_text("Export / import", exact=True).click()
+        tab(page, "Files")
         with page.expect_download(timeout=30000) as info:
             press(page, "Export clip")
         path = tmp_path / info.value.suggested_filename
@@ -233,7 +241,7 @@ def test_keys_play_export_and_a_bad_upload(browser, studio, tmp_path):
         bent = studio.state.figure("child").pose.rotations.copy()
         session.save_pose("half bent")
         wait_for(lambda: "half bent" in session.library_dd.options, what="the library entry")
-        page.get_by_text("Pose library", exact=True).click()
+        tab(page, "Figures")
         press(page, "Reset to rest")
         wait_for(lambda: np.allclose(studio.state.figure("child").angles, 0.0), what="rest")
         session.apply_pose("half bent")
@@ -262,15 +270,17 @@ def test_avatar_claim_shows_the_owner_and_blocks_others(browser, studio):
         j = int(np.flatnonzero(np.array(fig.skeleton.n_axes) > 0)[1])
         s1.select("dog", j)
         s2.select("dog", j)
-        page1.get_by_text("Avatar", exact=True).click()
-        page2.get_by_text("Avatar", exact=True).click()
+        tab(page1, "Figures")
         box = page1.locator(f'.mantine-TextInput-input[value="{s1.user}"]')
         box.fill("Ann")  # viser sends a text input's value as it is typed
         wait_for(lambda: s1.user == "Ann", what="the user's name")
         press(page1, "Claim figure as my avatar")
         wait_for(lambda: studio.state.owner("dog") == (s1.client.client_id, "Ann"),
                  what="the claim")
+        tab(page2, "Figures")
         page2.get_by_text("Ann's avatar", exact=False).first.wait_for(timeout=30000)
+        tab(page1, "Pose")
+        tab(page2, "Pose")
         wait_for(lambda: "dog" in studio._owner_labels, what="the owner's label in 3D")
         wait_for(lambda: len(s2._dof_handles) > 0, what="user 2's sliders")
         before = studio.state.figure("dog").angles[j, 0]
@@ -286,6 +296,7 @@ def test_avatar_claim_shows_the_owner_and_blocks_others(browser, studio):
         box1.press("Enter")
         wait_for(lambda: abs(studio.state.figure("dog").angles[j, 0] - math.radians(20))
                  < 1e-6, what="the owner's edit")
+        tab(page1, "Figures")
         press(page1, "Release my avatar")
         wait_for(lambda: studio.state.owner("dog") is None, what="the release")
     finally:

@@ -1,9 +1,12 @@
-"""The side panel of one client (built with ``client.gui``, so every user has their own):
-figure and joint pickers, the selected joint's name, kind and DOF with one slider per DOF,
-units, limits on/off, reset, the clip frame of an animated figure, IK drag settings (method,
-precision, sensitivity, base, pins, the last solve), the timeline (keys, interpolation, play,
-loop, scrub), the pose library (save, apply, mirror), avatar claiming, export / import and
-project save. The 3D menu (``menu.py``) offers the mode, solver and actions again in 3D.
+"""The side panel of one client (built with ``client.gui``, so every user has their own).
+
+Above the tabs: undo / redo (naming the step) and the figure and joint pickers. Then one tab
+per task, each built by one method (``tab_builders``): *Pose* (mode, the selected joint's name,
+kind and one slider per DOF, reset, IK drag settings: method, precision, sensitivity, base,
+pins, the last solve), *Animate* (the timeline: keys, interpolation, play, loop, scrub; a loaded
+clip's frame), *Figures* (pose library, avatar claims), *Files* (export / import, retarget onto a
+figure, project save), *View* (framing, display, units, limits, the 3D menu) and *Help*
+(``help.py``). The 3D menu (``menu.py``) offers the mode, solver and actions again in 3D.
 
 Every widget only sends commands to the ``StudioState``; what it shows comes back from the state
 (``refresh``), so the sliders always show the values the server kept after the limits.
@@ -17,6 +20,7 @@ import threading
 import numpy as np
 
 from . import posing
+from .help import hotkey_text
 from .ikdrag import IK_METHODS, PRECISIONS, IKDrag
 from .interaction import BallDrag, JointGizmo, JointRings, SelectionMarker
 from .keyframes import METHODS as INTERPOLATIONS
@@ -86,47 +90,90 @@ class ClientSession:
         self.joint_dd = gui.add_dropdown("Joint", [_NONE], initial_value=_NONE)
         self.figure_dd.on_update(self._on_figure_picked)
         self.joint_dd.on_update(self._on_joint_picked)
+        self.project = project
+        self.on_display = on_display
+        self._initial_display = display
+        self.tabs = gui.add_tab_group()
+        self.tab: dict[str, object] = {}
+        for label, icon, build in self.tab_builders():
+            self.tab[label] = self.tabs.add_tab(label, icon=icon)
+            with self.tab[label]:
+                build(gui)
+
+    def tab_builders(self):
+        """The panel's tabs in order, ``(label, icon, build(gui))``: each tab's widgets are
+        made by its one function, the place where a new panel plugs in."""
+        return (("Pose", "hand-finger", self._build_pose_tab),
+                ("Animate", "player-play", self._build_animate_tab),
+                ("Figures", "users", self._build_figures_tab),
+                ("Files", "file-import", self._build_files_tab),
+                ("View", "eye", self._build_view_tab),
+                ("Help", "help", self._build_help_tab))
+
+    # ---- the tabs -------
+    def _build_pose_tab(self, gui) -> None:
+        """Mode, the selected joint, its DOF sliders, reset, and the IK drag settings."""
         self.mode_dd = gui.add_dropdown("Mode", MODES, initial_value=self.mode)
         self.mode_dd.on_update(self._on_mode)
         self.mode_help = gui.add_markdown(f"*{MODE_HELP[self.mode]}*")
-        self._build_menu_controls(gui)
         self.info = gui.add_markdown("No joint selected.")
         self.dof_folder = gui.add_folder("Degrees of freedom")
-        with gui.add_folder("Options", expand_by_default=False):
-            self.units_dd = gui.add_dropdown("Units", ("degrees", "radians"),
-                                             initial_value="degrees")
-            self.limits_cb = gui.add_checkbox("Joint limits", initial_value=True)
-        self.units_dd.on_update(self._on_units)
-        self.limits_cb.on_update(self._on_limits)
-        from .scene import DISPLAYS
-
-        self.display_dd = gui.add_dropdown("Display", DISPLAYS, initial_value=display)
-        self.on_display = on_display
-
-        def on_display_picked(event) -> None:
-            if event.client is not None and self.on_display is not None:
-                self.on_display(self.display_dd.value)
-
-        self.display_dd.on_update(on_display_picked)
         self.reset_btn = gui.add_button("Reset figure to rest pose")
         self.reset_btn.on_click(self._on_reset)
+        self._build_ik_panel(gui)
+
+    def _build_animate_tab(self, gui) -> None:
+        """The timeline of keys and a loaded clip's frames."""
+        self._build_timeline(gui)
         self.clip_folder = gui.add_folder("Clip")
         with self.clip_folder:
             self.frame_slider = gui.add_slider("Frame", 0, 1, 1, 0)
             self.play_cb = gui.add_checkbox("Play", initial_value=False)
         self.frame_slider.on_update(self._on_frame)
         self.clip_folder.visible = False
-        self._build_ik_panel(gui)
-        self._build_timeline(gui)
+
+    def _build_figures_tab(self, gui) -> None:
+        """The pose library and avatar claims."""
         self._build_library(gui)
         self._build_avatar(gui)
+
+    def _build_files_tab(self, gui) -> None:
+        """Export, import, and the project."""
         self._build_exchange(gui)
-        self.status = gui.add_markdown(f"Project: `{project}`" if project else
+        self.status = gui.add_markdown(f"Project: `{self.project}`" if self.project else
                                        "No project folder (start with --project DIR to save).")
         self.save_btn = None
-        if save is not None:
+        if self.save is not None:
             self.save_btn = gui.add_button("Save project")
             self.save_btn.on_click(self._on_save)
+
+    def _build_view_tab(self, gui) -> None:
+        """Framing, how figures are drawn, units, limits and the 3D menu."""
+        from .scene import DISPLAYS
+
+        self.frame_sel_btn = gui.add_button("Frame selected (F)", icon="focus-centered")
+        self.frame_all_btn = gui.add_button("Frame all (Home)", icon="maximize")
+        self.frame_sel_btn.on_click(lambda e: self.frame_selected())
+        self.frame_all_btn.on_click(lambda e: self.frame_all())
+        self.display_dd = gui.add_dropdown("Display", DISPLAYS,
+                                           initial_value=self._initial_display)
+
+        def on_display_picked(event) -> None:
+            if event.client is not None and self.on_display is not None:
+                self.on_display(self.display_dd.value)
+
+        self.display_dd.on_update(on_display_picked)
+        self.units_dd = gui.add_dropdown("Units", ("degrees", "radians"),
+                                         initial_value="degrees")
+        self.limits_cb = gui.add_checkbox("Joint limits", initial_value=True)
+        self.units_dd.on_update(self._on_units)
+        self.limits_cb.on_update(self._on_limits)
+        self._build_menu_controls(gui)
+
+    def _build_help_tab(self, gui) -> None:
+        from .help import help_markdown
+
+        self.help_md = gui.add_markdown(help_markdown(MODE_HELP, self.hotkeys))
 
     # ---- undo / redo, framing, hotkeys -------
     def _build_history(self, gui) -> None:
@@ -135,11 +182,8 @@ class ClientSession:
                                        icon="arrow-forward-up")
         self.undo_btn.on_click(lambda e: self.undo())
         self.redo_btn.on_click(lambda e: self.redo())
-        self.frame_sel_btn = gui.add_button("Frame selected (F)", icon="focus-centered")
-        self.frame_all_btn = gui.add_button("Frame all (Home)", icon="maximize")
-        self.frame_sel_btn.on_click(lambda e: self.frame_selected())
-        self.frame_all_btn.on_click(lambda e: self.frame_all())
         self.commands = {}
+        self.hotkeys: list[tuple[str, str]] = []  # (keys, what they do), for the help tab
         for label, key, mod, action in (
                 ("Undo", "Z", "cmd/ctrl", self.undo),
                 ("Redo", "Z", "cmd/ctrl+shift", self.redo),
@@ -154,6 +198,7 @@ class ClientSession:
             handle = gui.add_command(label, hotkey=key, modifier=mod)
             handle.on_trigger(lambda e, action=action: action())
             self.commands[label] = handle
+            self.hotkeys.append((hotkey_text(key, mod), label))
 
     def undo(self):
         """Undo this user's last step; returns its label (``None``: nothing undone)."""
@@ -264,6 +309,7 @@ class ClientSession:
         if self.mode_dd.value != mode:
             self.mode_dd.value = mode
         self.mode_help.content = f"*{MODE_HELP[mode]}*"
+        self.ik_folder.visible = mode == "IK drag"
         self.menu.update()
         self.refresh()
 
@@ -471,7 +517,8 @@ class ClientSession:
     # ---- IK drag -------
     def _build_ik_panel(self, gui) -> None:
         st = self.ik.settings
-        with gui.add_folder("IK drag", expand_by_default=True):
+        self.ik_folder = gui.add_folder("IK drag", expand_by_default=True, visible=False)
+        with self.ik_folder:
             self.ik_method_dd = gui.add_dropdown("IK method", IK_METHODS, initial_value=st.method)
             self.ik_precision_dd = gui.add_dropdown("Precision (m)", PRECISIONS,
                                                     initial_value="0.001")
@@ -642,7 +689,7 @@ class ClientSession:
 
     # ---- pose library -------
     def _build_library(self, gui) -> None:
-        with gui.add_folder("Pose library", expand_by_default=False):
+        with gui.add_folder("Pose library"):
             self.pose_name = gui.add_text("Pose name", "pose 1")
             self.save_pose_btn = gui.add_button("Save pose")
             self.library_dd = gui.add_dropdown("Library", [_NONE], initial_value=_NONE)
@@ -689,7 +736,7 @@ class ClientSession:
 
     # ---- avatar -------
     def _build_avatar(self, gui) -> None:
-        with gui.add_folder("Avatar", expand_by_default=False):
+        with gui.add_folder("Avatar"):
             self.user_text = gui.add_text("Your name", self.user)
             self.claim_btn = gui.add_button("Claim figure as my avatar")
             self.release_btn = gui.add_button("Release my avatar")
@@ -737,7 +784,7 @@ class ClientSession:
     def _build_exchange(self, gui) -> None:
         from .exchange import EXPORT_FORMATS
 
-        with gui.add_folder("Export / import", expand_by_default=False):
+        with gui.add_folder("Export / import"):
             self.export_dd = gui.add_dropdown("Format", tuple(EXPORT_FORMATS),
                                               initial_value="BVH")
             self.export_btn = gui.add_button("Export clip")
