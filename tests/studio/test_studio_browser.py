@@ -127,6 +127,12 @@ def project_to_pixels(client, point):
 def figure_is_drawn(png, client, fig) -> bool:
     """True if the screenshot shows, inside the figure's projected box, enough pixels whose
     colour is close in hue to the figure's colour (the grid and background are grey)."""
+    return figure_pixels(png, client, fig) >= 15
+
+
+def figure_pixels(png, client, fig) -> int:
+    """How many pixels of the screenshot, inside the figure's projected box, are close in hue
+    to the figure's colour."""
     import colorsys
 
     from PIL import Image
@@ -142,7 +148,7 @@ def figure_is_drawn(png, client, fig) -> bool:
     hsv = np.array([colorsys.rgb_to_hsv(*c) for c in crop])
     want = colorsys.rgb_to_hsv(*(np.array(fig.color) / 255.0))[0]
     dh = np.minimum(abs(hsv[:, 0] - want), 1 - abs(hsv[:, 0] - want))
-    return int(np.sum((hsv[:, 1] > 0.08) & (dh < 0.06))) >= 15
+    return int(np.sum((hsv[:, 1] > 0.08) & (dh < 0.06)))
 
 
 def test_default_scene_click_select_and_slider_limit(browser, studio):

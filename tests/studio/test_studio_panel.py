@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("viser")
 sys.path.insert(0, os.path.dirname(__file__))
 
-from test_studio_browser import family_state  # noqa: E402
+from test_studio_browser import family_state, wait_for  # noqa: E402
 from test_studio_security import Client, client_session  # noqa: E402
 
 from manikin.studio.app import Studio  # noqa: E402
@@ -71,3 +71,129 @@ def test_the_panel_is_tabs_with_a_help_tab(sessions):
     assert s.ik_folder.visible
     s.set_mode("rings")
     assert not s.ik_folder.visible
+
+
+def test_the_display_switch_is_per_user(studio, sessions):
+    from manikin.studio.scene import DISPLAY_PARTS
+
+    a, b = sessions
+    names = {part: {v.nodes()[part].name for v in studio.all_views() if part in v.nodes()}
+             for part in ("body", "ghost", "joints", "bones")}
+
+    def shown(session):
+        return {part for part, ns in names.items() if not ns & session.view.hidden()}
+
+    assert shown(a) == shown(b) == {"body"}
+    a.set_display("skeleton")
+    assert shown(a) == {"joints", "bones"} and shown(b) == {"body"}
+    assert a.display_dd.value == "skeleton" and b.display_dd.value == "body"
+    b.set_display("both")
+    assert shown(b) == set(DISPLAY_PARTS["both"]) and shown(a) == {"joints", "bones"}
+    # a figure added later is drawn in each user's own display
+    from manikin.studio.app import add_on_ground
+
+    fig = add_on_ground(studio.state, studio.state.figure("child").skeleton, x=4.0,
+                        name="Late")
+    wait_for(lambda: fig.id in studio.views and
+             studio.views[fig.id].body.name in a.view.hidden(), what="the late figure")
+    assert studio.views[fig.id].joints.name not in b.view.hidden()
+    assert studio.views[fig.id].body.name in b.view.hidden()
+    assert studio.views[fig.id].ghost.name not in b.view.hidden()
+    studio.state.remove_figure(fig.id)
+
+
+def test_an_ik_drag_shows_its_chain(studio, sessions):
+    import asyncio
+
+    import numpy as np
+    from viser import TransformControlsEvent
+
+    from manikin.studio.scene import display_points
+
+    s, other = sessions
+    fig = studio.state.figure("adult")
+    j = fig.skeleton.index("l_radiocarpal" if "l_radiocarpal" in fig.skeleton else "l_wrist")
+    s.select("adult", j)
+    s.set_mode("IK drag")
+    gizmo = wait_for(lambda: s.ik._handle, what="the IK gizmo")
+    start = display_points(fig)[0][j]
+
+    def send(phase, position):
+        gizmo._impl.position = np.asarray(position, dtype=np.float64)
+        event = TransformControlsEvent(client=s.client, client_id=s.client.client_id,
+                                       target=gizmo, phase=phase)
+        asyncio.run_coroutine_threadsafe(s.ik._on_update(event),
+                                         studio.server._event_loop).result(300)
+
+    send("start", start)
+    assert s.ik.chain == [] and s.ik._chain_handle is None  # nothing moved yet
+    for k in range(1, 4):
+        send("update", start + np.array([0.0, 0.1, 0.1]) * k / 3)
+        assert s.ik.last_error is None, s.ik.last_error
+    chain = set(s.ik.chain)
+    assert {"l_shoulder", "l_elbow"} <= chain, chain
+    assert not any(n.startswith("r_") for n in chain) or "r_shoulder" not in chain
+    handle = s.ik._chain_handle
+    assert handle is not None and handle.name == "/manikin_ik_chain"
+    from manikin.studio.body import body_shapes
+
+    shapes = body_shapes(fig.skeleton)
+    moved = [fig.skeleton.index(n) for n in s.ik.chain]
+    assert len(handle.batched_positions) == int(np.isin(shapes.joint, moved).sum())
+    assert other.ik._chain_handle is None  # only the dragging user sees it
+    send("end", start + np.array([0.0, 0.1, 0.1]))
+    assert s.ik._chain_handle is None and s.ik.chain == []
+    s.set_mode("rings")
+
+
+def _short_walk(frames: int = 30) -> bytes:
+    """The CMU walk (tests/data/bvh) cut to its first ``frames`` frames."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "data" / "bvh" / "cmu_12_01_walk.bvh").read_text()
+    head, motion = text.split("MOTION", 1)
+    lines = motion.strip().splitlines()
+    body = [ln for ln in lines[2:] if ln.strip()][:frames]
+    return (head + f"MOTION\nFrames: {frames}\n{lines[1]}\n" + "\n".join(body) + "\n").encode()
+
+
+def test_retarget_onto_a_figure_is_one_undoable_import(studio, sessions):
+    s, other = sessions
+    before = [f.id for f in studio.state.figures()]
+    fig = s.retarget_file("walk.bvh", _short_walk(), "child", 1.2)
+    assert fig is not None, s.retarget_md.content
+    assert fig.name == "walk on child" and "Retargeted `walk.bvh`" in s.retarget_md.content
+    assert fig.clip is not None and fig.clip.n_frames == 30
+    assert fig.skeleton.height() == pytest.approx(1.2, rel=0.08)
+    assert fig.skeleton.names == studio.state.figure("child").skeleton.names  # H-Anim LOA2
+    assert fig.source["retarget"] == "child"
+    assert s.state.undo_label(s.client.client_id) == f"add {fig.name}"
+    assert other.state.undo_label(other.client.client_id) != f"add {fig.name}"
+    assert s.undo() == f"add {fig.name}"
+    assert [f.id for f in studio.state.figures()] == before
+    # a file without frames, or one that does not parse: a message, nothing added
+    assert s.retarget_file("broken.bvh", b"HIERARCHY\nROOT hips\n{\n") is None
+    assert "broken.bvh" in s.retarget_md.content and "Retarget failed" in s.retarget_md.content
+    assert [f.id for f in studio.state.figures()] == before
+
+
+def test_an_upload_is_parsed_once_and_undone_in_one_step(studio, sessions, monkeypatch):
+    import manikin.io.gltf as gltf
+    from manikin.studio.exchange import export_bytes
+
+    s, _ = sessions
+    name, data = export_bytes(studio.state, "child", "glTF")
+    calls = []
+    real = gltf.load_gltf
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs.get("allow_external"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(gltf, "load_gltf", counting)
+    before = [f.id for f in studio.state.figures()]
+    fig = s.import_file(name, data)
+    assert fig is not None, s.exchange_md.content
+    assert calls == [False]  # parsed once, with no external file allowed
+    assert s.undo() == f"add {fig.name}"
+    assert [f.id for f in studio.state.figures()] == before

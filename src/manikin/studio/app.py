@@ -78,12 +78,11 @@ def add_on_ground(state: StudioState, skeleton, *, x: float, name: str = "",
                             display_rotation=display_rotation, source=source)
 
 
-def load_file_figure(state: StudioState, path, x: float, *, name: str | None = None,
-                     source: dict | None = None):
-    """Load a file as a figure (BVH with its animation, URDF); returns ``(figure, note)``.
-
-    The file is parsed completely before anything is added: a file that does not parse raises
-    and leaves ``state`` unchanged."""
+def read_figure_file(path, *, allow_external: bool = True):
+    """Parse a file the studio shows as a figure: ``(skeleton, clip, pose, display_rotation)``
+    (a BVH and an animated X3D / glTF give their clip and ``pose=None``; a static humanoid its
+    pose and no clip; a URDF neither). ``allow_external=False``: a glTF may reference no other
+    file (for uploads)."""
     path = Path(path)
     ext = path.suffix.lower()
     if not path.exists():
@@ -93,21 +92,14 @@ def load_file_figure(state: StudioState, path, x: float, *, name: str | None = N
         from ..io.bvh import load_bvh
 
         clip = load_bvh(path)
-        skeleton = clip.skeleton
     elif ext in (".x3d", ".x3dv", ".wrl"):
         from ..io.hanim import load_hanim
 
         clip = load_hanim(path)
-        skeleton = clip.skeleton
-        if clip.n_frames == 1:  # a static humanoid: just its pose
-            clip, pose = None, clip.pose(0)
     elif ext in (".gltf", ".glb"):
         from ..io.gltf import load_gltf
 
-        clip = load_gltf(path)
-        skeleton = clip.skeleton
-        if clip.n_frames == 1:
-            clip, pose = None, clip.pose(0)
+        clip = load_gltf(path, allow_external=allow_external)
     elif ext == ".urdf":
         from ..io.urdf import load_urdf
 
@@ -118,15 +110,38 @@ def load_file_figure(state: StudioState, path, x: float, *, name: str | None = N
         raise StudioConfigError(f"{path}: cannot load {ext or 'files without an extension'} "
                                 f"files (the studio reads .bvh, .x3d, .x3dv, .wrl, .gltf, "
                                 f".glb, .urdf)")
+    if clip is not None:
+        skeleton = clip.skeleton
+        if ext != ".bvh" and clip.n_frames == 1:  # a static humanoid: just its pose
+            clip, pose = None, clip.pose(0)
+    return skeleton, clip, pose, rotation
+
+
+def load_file_figure(state: StudioState, path, x: float, *, name: str | None = None,
+                     source: dict | None = None, allow_external: bool = True):
+    """Load a file as a figure (BVH with its animation, URDF); returns ``(figure, note)``.
+
+    The file is parsed completely (once) before anything is added: a file that does not parse
+    raises and leaves ``state`` unchanged."""
+    path = Path(path)
+    skeleton, clip, pose, rotation = read_figure_file(path, allow_external=allow_external)
+    return add_scaled(state, skeleton, x, name=name or path.stem, clip=clip, pose=pose,
+                      rotation=rotation, label=path.name,
+                      source=source if source is not None else {"file": str(path)})
+
+
+def add_scaled(state: StudioState, skeleton, x: float, *, name: str, label: str, clip=None,
+               pose=None, rotation=(1.0, 0.0, 0.0, 0.0), source: dict | None = None):
+    """Add a figure on the ground, drawn at human size when it is not in metres (taller than
+    3 units; the file's units are kept inside); returns ``(figure, note)``."""
     height = skeleton.height()
     scale, note = 1.0, ""
     if height > 3.0:  # not metres: show it at human size, keep the file's units inside
         scale = 1.7 / height
-        note = (f"{path.name}: {height:.4g} file units tall, drawn at x{scale:.4g} "
+        note = (f"{label}: {height:.4g} file units tall, drawn at x{scale:.4g} "
                 f"(the file's units are kept)")
-    fig = add_on_ground(state, skeleton, x=x, name=name or path.stem, clip=clip, pose=pose,
-                        display_scale=scale, display_rotation=rotation,
-                        source=source if source is not None else {"file": str(path)})
+    fig = add_on_ground(state, skeleton, x=x, name=name, clip=clip, pose=pose,
+                        display_scale=scale, display_rotation=rotation, source=source)
     return fig, note
 
 
@@ -196,7 +211,7 @@ class Studio:
         self._render_thread: threading.Thread | None = None
         self._play_thread: threading.Thread | None = None
         self._owner_labels: dict[str, object] = {}
-        self.display = "body"  # how every figure is drawn (scene.DISPLAYS), shared by all
+        self.display = "body"  # how a new browser draws the figures (each then picks its own)
 
     # ---- lifecycle ----------------------------------------------------------------------
     @property
@@ -307,9 +322,10 @@ class Studio:
         session = ClientSession(client, self.state,
                                 save=self.save if self.project is not None else None,
                                 project=str(self.project) if self.project else None,
-                                workdir=self.project, on_display=self.set_display,
+                                workdir=self.project, views=self.all_views,
                                 display=self.display)
         self.sessions[client.client_id] = session
+        session.view.apply(self.all_views())
         self._guard_uploads(client, session)
         framed = []
 
@@ -372,16 +388,11 @@ class Studio:
         from .scene import FigureView
 
         self.views[fig.id] = FigureView(self.server.scene, fig, on_click=self._on_click,
-                                        on_drag=self._on_joint_drag, display=self.display)
+                                        on_drag=self._on_joint_drag)
 
-    def set_display(self, display: str) -> None:
-        """Draw every figure as ``"body"``, ``"skeleton"`` or ``"both"`` (for everyone)."""
-        with self.server.atomic():
-            for view in list(self.views.values()):
-                view.set_display(display)
-        self.display = display
-        for session in list(self.sessions.values()):
-            session.show_display(display)
+    def all_views(self) -> list:
+        """The ``FigureView`` of every figure drawn now."""
+        return list(self.views.values())
 
     def _on_state_change(self, changed: set[str]) -> None:
         with self._dirty_lock:
@@ -415,6 +426,7 @@ class Studio:
     def render(self, dirty: set[str]) -> None:
         """Push the figures in ``dirty`` (and every panel) to the browsers."""
         figures = {f.id: f for f in self.state.figures()}
+        created = False
         with self.server.atomic():
             for fid in dirty - {""}:
                 fig = figures.get(fid)
@@ -426,9 +438,13 @@ class Studio:
                     if view is not None:
                         view.remove()
                     self._create_view(fig)
+                    created = True
                 elif fig is not None:
                     view.update(fig)
             self._update_owner_labels(figures)
+        if created:  # each browser hides the new figure's parts its display does not show
+            for session in list(self.sessions.values()):
+                session.view.apply(self.all_views())
         self.push_count += 1
         changed = dirty - {""}
         for session in list(self.sessions.values()):

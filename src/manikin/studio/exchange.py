@@ -8,7 +8,9 @@ Import: an uploaded file's bytes are parsed as data by the same readers as the c
 (``app.load_file_figure``); a file that does not parse raises a ``ManikinError`` carrying the
 parser's message (with the upload's name instead of the temporary path) and adds nothing.
 An uploaded glTF may reference no file (``allow_external=False``: data URIs and the GLB BIN
-chunk only), so an upload cannot read the server's disk.
+chunk only), so an upload cannot read the server's disk; it is parsed once.
+``retarget_upload`` reads an uploaded capture the same way and adds it retargeted onto the
+H-Anim adult or child (``manikin.retarget``).
 
 Uploads within bounds: ``UploadGuard`` sits in front of viser's own upload handlers (viser
 buffers the 512 KB parts of a transfer in memory with no limit and no time-out) and drops a
@@ -19,6 +21,8 @@ transfer that declares more than ``MAX_UPLOAD`` bytes, sends more than it declar
 
 from __future__ import annotations
 
+import contextlib
+import math
 import re
 import tempfile
 import threading
@@ -93,12 +97,57 @@ def export_bytes(state: StudioState, figure_id: str, fmt: str, fps: float = 30.0
 
 def import_upload(state: StudioState, filename: str, content: bytes, x: float = 0.0,
                   workdir=None):
-    """Parse an uploaded file and add it as a figure; returns ``(figure, note)``.
+    """Parse an uploaded file (once) and add it as a figure; returns ``(figure, note)``.
 
     Raises ``ManikinError`` (nothing added) for a file that does not parse, naming the upload.
     """
     from .app import load_file_figure
 
+    base = Path(str(filename)).name
+    with uploaded(filename, content, workdir) as path:
+        return load_file_figure(state, path, x, name=Path(base).stem, source={"upload": base},
+                                allow_external=False)
+
+
+#: the figures a capture can be retargeted onto from the studio (``manikin.retarget`` names)
+RETARGET_TARGETS = ("adult", "child")
+
+
+def retarget_upload(state: StudioState, filename: str, content: bytes, target: str = "adult",
+                    stature: float | None = None, x: float = 0.0, workdir=None):
+    """Retarget an uploaded capture (BVH, glTF, X3D with an animation) onto the H-Anim
+    ``target`` (``"adult"`` or ``"child"``, ``stature`` metres; ``None``: ``retarget``'s
+    default) with ``manikin.retarget.retarget`` and add the result as a figure; returns
+    ``(figure, note)``. Nothing is added when the file does not parse or does not map."""
+    from ..retarget import retarget
+    from .app import add_scaled, read_figure_file
+
+    if target not in RETARGET_TARGETS:
+        raise StudioError(f"retarget onto {target!r}: choose one of "
+                          f"{', '.join(RETARGET_TARGETS)}")
+    if stature is not None and not (math.isfinite(stature) and 0.3 <= stature <= 2.5):
+        raise StudioError(f"stature must be between 0.3 and 2.5 m, got {stature}")
+    base = Path(str(filename)).name
+    with uploaded(filename, content, workdir) as path:
+        _, clip, _, _ = read_figure_file(path, allow_external=False)
+        if clip is None:
+            raise StudioError(f"{base}: no animation to retarget (a capture has frames)")
+        result = retarget(clip, target, stature=stature)
+    motion = result.motion
+    fig, _ = add_scaled(state, motion.skeleton, x, name=f"{Path(base).stem} on {target}",
+                        label=base, clip=motion,
+                        source={"upload": base, "retarget": target, "stature": stature})
+    m = [row for row in result.map_table() if row[2]]
+    note = (f"{len(m)} segments mapped; {motion.n_frames} frames on the {target} "
+            f"({motion.skeleton.height():.2f} m).")
+    return fig, note
+
+
+@contextlib.contextmanager
+def uploaded(filename: str, content: bytes, workdir=None):
+    """The upload's bytes as a temporary file (``Path``) with its own extension, for a reader;
+    any reader's error inside the ``with`` becomes a ``StudioError`` naming the upload (and
+    the line), never a traceback or the temporary path."""
     base = Path(str(filename)).name
     ext = Path(base).suffix.lower()
     if ext not in IMPORT_EXTENSIONS:
@@ -116,12 +165,9 @@ def import_upload(state: StudioState, filename: str, content: bytes, x: float = 
         path = Path(tmp) / (stem + ext)
         path.write_bytes(bytes(content))
         try:
-            if ext in (".gltf", ".glb"):  # an upload may reference no file of the server
-                from ..io.gltf import load_gltf
-
-                load_gltf(path, allow_external=False)
-            return load_file_figure(state, path, x, name=Path(base).stem,
-                                    source={"upload": base})
+            yield path
+        except StudioError:
+            raise
         except ParseError as exc:
             line = f":{exc.line}" if exc.line else ""
             raise StudioError(f"{base}{line}: {exc.message}") from None

@@ -5,11 +5,14 @@ selected joint (the effector). Every gizmo update is one server-side solve
 (``StudioState.solve_ik`` -> ``manikin.solve_ik``) from the current pose towards the gizmo's
 position, with the method, precision, sensitivity and chain base chosen in the panel; pinned
 effectors are held at the positions they had when the drag started. Small red spheres mark the
-pins. ``drag()`` is the handler the gizmo calls, so tests and scripts can drive it directly.
+pins. While a drag goes on, the body parts of the joints the solve has turned since the drag
+started (the chain) are wrapped in orange for the dragging user (``chain``). ``drag()`` is the
+handler the gizmo calls, so tests and scripts can drive it directly.
 """
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass
@@ -17,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..rotations.quaternion import quat_apply, quat_inverse
-from .scene import display_points, figure_radius
+from .scene import body_instances, display_points, figure_radius
 from .state import StudioError, StudioState
 
 #: IK methods in the panel: the natural whole-body solve (the default; on figures it does not
@@ -25,6 +28,10 @@ from .state import StudioError, StudioState
 IK_METHODS = ("natural", "vector", "jacobian_transpose", "ccd", "dls", "fabrik")
 #: on-screen size (pixels) of the IK target gizmo, whatever the camera distance
 IK_GIZMO_PX = 120
+#: a joint counts as moved by the drag once it turned by more than this (radians)
+CHAIN_MIN_ANGLE = math.radians(0.5)
+#: colour and size of the chain's highlight (each body part grown by this factor)
+CHAIN_COLOR, CHAIN_GROW = (255, 140, 0), 1.12
 #: the paper's precision range (metres; scaled to a figure's own units)
 PRECISIONS = ("0.01", "0.001", "0.0001")
 
@@ -81,6 +88,10 @@ class IKDrag:
         self._dragging = False
         self._for: str | None = None
         self._lock = threading.Lock()
+        self.chain: list[str] = []  # the joints the current drag has turned, root first
+        self._chain_handle = None
+        self._start_rotations: np.ndarray | None = None
+        self._shapes: tuple | None = None  # (skeleton, body_shapes) of the last chain drawn
 
     # ---- the solve (the gizmo's server-side handler) --------------------------------------
     def drag(self, figure_id: str, joint: int | str, phase: str, target_world):
@@ -100,6 +111,7 @@ class IKDrag:
                 if name in sk and name != effector:
                     hold[name] = wp[sk.index(name)].copy()
             self._hold = {"": (figure_id, j), **hold}
+            self._start_rotations = fig.pose.rotations.copy()
         targets = {effector: to_figure_units(fig, target_world)}
         targets.update({k: v for k, v in self._hold.items() if k})
         s = self.settings
@@ -128,6 +140,49 @@ class IKDrag:
         if phase == "end":
             self._hold = None
         return result
+
+    # ---- the chain ------------------------------------------------------------------------
+    def moved_joints(self, fig) -> np.ndarray:
+        """Indices of the joints whose rotation the current drag has changed."""
+        start = self._start_rotations
+        if start is None or len(start) != len(fig.pose.rotations):
+            return np.zeros(0, dtype=int)
+        dots = np.abs(np.sum(start * fig.pose.rotations, axis=1))
+        return np.flatnonzero(2.0 * np.arccos(np.clip(dots, 0.0, 1.0)) > CHAIN_MIN_ANGLE)
+
+    def show_chain(self, fig) -> None:
+        """Wrap the body parts turned by the joints the drag moved in ``fig`` (its current
+        state) in orange, in this client's scene (``None``: the drag ended, hide it)."""
+        from .body import body_shapes
+
+        moved = self.moved_joints(fig) if fig is not None else np.zeros(0, dtype=int)
+        self.chain = [fig.skeleton.names[j] for j in moved] if fig is not None else []
+        parts = np.zeros(0, dtype=int)
+        if len(moved):
+            if self._shapes is None or self._shapes[0] is not fig.skeleton:
+                self._shapes = (fig.skeleton, body_shapes(fig.skeleton))
+            shapes = self._shapes[1]
+            parts = np.flatnonzero(np.isin(shapes.joint, moved))
+        if not len(parts):
+            if self._chain_handle is not None:
+                self._chain_handle.remove()
+                self._chain_handle = None
+            return
+        from .scene import BODY_SPHERE
+
+        q, p, sc = body_instances(fig, shapes)
+        q, p, sc = q[parts], p[parts], sc[parts] * CHAIN_GROW
+        h = self._chain_handle
+        if h is not None and len(h.batched_positions) == len(parts):
+            h.batched_positions, h.batched_wxyzs, h.batched_scales = p, q, sc
+            return
+        if h is not None:
+            h.remove()
+        verts, faces = BODY_SPHERE
+        self._chain_handle = self.client.scene.add_batched_meshes_simple(
+            "/manikin_ik_chain", verts, faces, q, p, batched_scales=sc,
+            batched_colors=CHAIN_COLOR, opacity=0.55, lod="off", cast_shadow=False,
+            receive_shadow=False)
 
     # ---- the gizmo --------------------------------------------------------------------------
     def hide(self) -> None:
@@ -205,6 +260,10 @@ class IKDrag:
                 self.drag(fid, j, event.phase, np.array(event.target.position, dtype=float))
         except Exception as exc:  # shown in the panel; the pose is unchanged
             self.last_error = str(exc)
+        try:
+            self.show_chain(None if event.phase == "end" else self.state.figure(fid))
+        except StudioError:
+            self.show_chain(None)
         if event.phase == "end":
             self._dragging = False
             self.state.end_step(cid)
@@ -212,11 +271,11 @@ class IKDrag:
 
     def remove(self) -> None:
         with self._lock:
-            for h in [self._handle, *self._pin_handles]:
+            for h in [self._handle, self._chain_handle, *self._pin_handles]:
                 if h is not None:
                     try:
                         h.remove()
                     except Exception:  # the client may already be gone
                         pass
-            self._handle = None
+            self._handle = self._chain_handle = None
             self._pin_handles = []

@@ -27,6 +27,7 @@ from .keyframes import METHODS as INTERPOLATIONS
 from .keyframes import ticks_text
 from .menu import Menu3D
 from .names import friendly_name, joint_option, option_joint
+from .scene import DISPLAYS, ClientDisplay
 from .state import StudioError, StudioState
 
 _NONE = "(none)"
@@ -59,7 +60,7 @@ class ClientSession:
     solvers = IK_METHODS
 
     def __init__(self, client, state: StudioState, *, save=None, project: str | None = None,
-                 workdir=None, import_x: float = 2.4, on_display=None,
+                 workdir=None, import_x: float = 2.4, views=list,
                  display: str = "body"):
         self.client = client
         self.state = state
@@ -91,8 +92,8 @@ class ClientSession:
         self.figure_dd.on_update(self._on_figure_picked)
         self.joint_dd.on_update(self._on_joint_picked)
         self.project = project
-        self.on_display = on_display
-        self._initial_display = display
+        self.views = views  # () -> the FigureViews drawn now
+        self.view = ClientDisplay(client, display)
         self.tabs = gui.add_tab_group()
         self.tab: dict[str, object] = {}
         for label, icon, build in self.tab_builders():
@@ -149,20 +150,13 @@ class ClientSession:
 
     def _build_view_tab(self, gui) -> None:
         """Framing, how figures are drawn, units, limits and the 3D menu."""
-        from .scene import DISPLAYS
-
         self.frame_sel_btn = gui.add_button("Frame selected (F)", icon="focus-centered")
         self.frame_all_btn = gui.add_button("Frame all (Home)", icon="maximize")
         self.frame_sel_btn.on_click(lambda e: self.frame_selected())
         self.frame_all_btn.on_click(lambda e: self.frame_all())
         self.display_dd = gui.add_dropdown("Display", DISPLAYS,
-                                           initial_value=self._initial_display)
-
-        def on_display_picked(event) -> None:
-            if event.client is not None and self.on_display is not None:
-                self.on_display(self.display_dd.value)
-
-        self.display_dd.on_update(on_display_picked)
+                                           initial_value=self.view.display)
+        self.display_dd.on_update(lambda e: self.set_display(self.display_dd.value))
         self.units_dd = gui.add_dropdown("Units", ("degrees", "radians"),
                                          initial_value="degrees")
         self.limits_cb = gui.add_checkbox("Joint limits", initial_value=True)
@@ -248,8 +242,9 @@ class ClientSession:
         if self.mode == "rings" and self.rings.handles:
             self.rings.follow()
 
-    def show_display(self, display: str) -> None:
-        """Another user switched how figures are drawn: show it in this panel."""
+    def set_display(self, display: str) -> None:
+        """Draw the figures as ``"body"``, ``"skeleton"`` or ``"both"``, in this browser only."""
+        self.view.apply(self.views(), display)
         if self.display_dd.value != display:
             self.display_dd.value = display
 
@@ -793,6 +788,38 @@ class ClientSession:
                                                 "pose); import BVH, X3D, WRL, glTF or URDF.")
         self.export_btn.on_click(lambda e: self.export(self.export_dd.value))
         self.upload_btn.on_upload(self._on_upload)
+        self._build_retarget(gui)
+
+    def _build_retarget(self, gui) -> None:
+        from .exchange import RETARGET_TARGETS
+
+        with gui.add_folder("Retarget onto…"):
+            self.retarget_dd = gui.add_dropdown("Onto figure", RETARGET_TARGETS,
+                                                initial_value="adult")
+            self.stature_num = gui.add_number("Stature (m)", 0.0, min=0.0, max=2.5, step=0.01)
+            self.retarget_btn = gui.add_upload_button("Retarget onto…", icon="run")
+            self.retarget_md = gui.add_markdown(
+                "Upload a capture (BVH, glTF, X3D): it is added on the chosen figure. Stature "
+                "0: the capture's own (adult) or 1.15 m (child).")
+        self.retarget_btn.on_upload(self._on_retarget_upload)
+
+    def _on_retarget_upload(self, event) -> None:
+        f = self.retarget_btn.value
+        if f is not None:
+            stature = float(self.stature_num.value or 0.0)
+            self.retarget_file(f.name, f.content, self.retarget_dd.value,
+                               stature if stature > 0 else None)
+
+    def retarget_file(self, name: str, content: bytes, target: str = "adult",
+                      stature: float | None = None):
+        """Retarget an uploaded capture onto ``target`` and add it as a new figure (one undo
+        step); a file that does not parse or map shows why and changes nothing. Returns the
+        figure or ``None``."""
+        from .exchange import retarget_upload
+
+        return self._add_upload(retarget_upload, name, content, self.retarget_md,
+                                "Retarget failed", "Retargeted", target=target,
+                                stature=stature)
 
     def export(self, fmt: str):
         """Send the selected figure's clip as a download; returns ``(name, bytes)``."""
@@ -819,19 +846,27 @@ class ClientSession:
             self.import_file(f.name, f.content)
 
     def import_file(self, name: str, content: bytes):
-        """Parse an uploaded file as a new figure; a file that does not parse shows the
-        parser's message and changes nothing. Returns the figure or ``None``."""
-        from ..errors import ManikinError
+        """Parse an uploaded file as a new figure (one undo step); a file that does not parse
+        shows the parser's message and changes nothing. Returns the figure or ``None``."""
         from .exchange import import_upload
+
+        return self._add_upload(import_upload, name, content, self.exchange_md,
+                                "Import failed", "Imported")
+
+    def _add_upload(self, add, name: str, content: bytes, md, failed: str, done: str,
+                    **kwargs):
+        from ..errors import ManikinError
 
         x = self.import_x + 1.2 * max(len(self.state) - 3, 0)
         try:
-            fig, note = import_upload(self.state, name, content, x, workdir=self.workdir)
+            with self.state.acting(self.client.client_id):
+                fig, note = add(self.state, name, content, x=x, workdir=self.workdir,
+                                **kwargs)
         except ManikinError as exc:
-            self.exchange_md.content = f"**Import failed:** {exc}"
-            self.notify("Import failed", str(exc), error=True)
+            md.content = f"**{failed}:** {exc}"
+            self.notify(failed, str(exc), error=True)
             return None
-        self.exchange_md.content = f"Imported `{name}` as *{fig.name}*. {note}"
+        md.content = f"{done} `{name}` as *{fig.name}*. {note}"
         self.select(fig.id, 0)
         self.frame_all()
         return fig

@@ -60,9 +60,12 @@ def _icosphere(subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray]:
 
 SPHERE = _icosphere(2)
 BODY_SPHERE = _icosphere(2)  # 320 faces: software WebGL draws ~300 parts a frame
-#: how figures are drawn: the body (ellipsoids, small joint dots), the skeleton (joint spheres
-#: and bone sticks), or both (the body see-through over the skeleton)
+#: how figures are drawn: the body (ellipsoids), the skeleton (joint spheres and bone sticks),
+#: or both (the body see-through over the skeleton)
 DISPLAYS = ("body", "skeleton", "both")
+#: the parts of a figure each display shows (``FigureView.nodes`` keys)
+DISPLAY_PARTS = {"body": ("body",), "skeleton": ("joints", "bones"),
+                 "both": ("ghost", "joints", "bones")}
 CYLINDER = _unit_cylinder(12)
 
 
@@ -131,17 +134,32 @@ def figure_geometry(figure: Figure, start=None, end=None, points=None):
     return jp, a, quat_from_z_to(u), scales
 
 
-class FigureView:
-    """The viser nodes of one figure: ``/figures/<id>/joints`` and ``/figures/<id>/bones``."""
+def body_instances(figure: Figure, shapes, points=None):
+    """Body part instances ``(wxyz (P, 4), positions (P, 3), scales (P, 3))`` in drawn world
+    coordinates for ``shapes`` (``body.body_shapes``): the drawn joint frames already hold the
+    display turn, so only the scale is applied here."""
+    from ..rotations.quaternion import quat_apply, quat_multiply
 
-    def __init__(self, scene, figure: Figure, on_click=None, on_drag=None,
-                 display: str = "body"):
+    jp, _, wr = display_points(figure) if points is None else points
+    s = figure.display_scale
+    r = wr[shapes.joint]
+    pos = jp[shapes.joint] + quat_apply(r, shapes.offset * s)
+    return (quat_multiply(r, shapes.rotation).astype(np.float32), pos.astype(np.float32),
+            (shapes.semi * s).astype(np.float32))
+
+
+class FigureView:
+    """The shared viser nodes of one figure under ``/figures/<id>/``: ``body`` (opaque),
+    ``ghost`` (the body see-through, for the *both* display), ``joints`` and ``bones``. All are
+    visible in the shared scene; each browser hides the ones its display does not show
+    (``ClientDisplay``), so the display is per user while the pose is pushed once for all."""
+
+    def __init__(self, scene, figure: Figure, on_click=None, on_drag=None):
         from .body import body_shapes
 
         self.figure_id = figure.id
         self.skeleton = figure.skeleton
         self.scene = scene
-        self.display = display
         self.start, self.end = bone_pairs(figure)
         self.radius = figure_radius(figure)
         self.shapes = body_shapes(figure.skeleton)
@@ -153,26 +171,24 @@ class FigureView:
         verts, faces = SPHERE
         self.joints = scene.add_batched_meshes_simple(
             f"{base}/joints", verts, faces, np.tile([1.0, 0, 0, 0], (J, 1)), jp,
-            batched_scales=np.full(J, self.radius * self._joint_scale()),
-            batched_colors=figure.color, lod="off", cast_shadow=False, receive_shadow=False,
-            visible=display != "body")  # inside the body anyway: clicks on it pick joints
-        self.body = None
+            batched_scales=np.full(J, self.radius), batched_colors=figure.color, lod="off",
+            cast_shadow=False, receive_shadow=False)
+        self.body = self.ghost = None
         if len(self.shapes.joint):
-            bq_, bp_, bs_ = self._body(figure, points)
+            bq_, bp_, bs_ = body_instances(figure, self.shapes, points)
             bverts, bfaces = BODY_SPHERE
             skin = figure.color
-            self.body = scene.add_batched_meshes_simple(
-                f"{base}/body", bverts, bfaces, bq_, bp_, batched_scales=bs_,
+            self.body, self.ghost = (scene.add_batched_meshes_simple(
+                f"{base}/{name}", bverts, bfaces, bq_, bp_, batched_scales=bs_,
                 batched_colors=skin, lod="off", cast_shadow=False, receive_shadow=False,
-                opacity=0.45 if display == "both" else None, visible=display != "skeleton")
+                opacity=opacity) for name, opacity in (("body", None), ("ghost", 0.45)))
         cverts, cfaces = CYLINDER
         self.bones = None
         if len(bp):
             shade = tuple(int(0.85 * c + 0.15 * 255) for c in figure.color)
             self.bones = scene.add_batched_meshes_simple(
                 f"{base}/bones", cverts, cfaces, bq, bp, batched_scales=bs,
-                batched_colors=shade, lod="off", cast_shadow=False, receive_shadow=False,
-                visible=display != "body")
+                batched_colors=shade, lod="off", cast_shadow=False, receive_shadow=False)
         if on_drag is not None:
             async def joint_drag(event):
                 on_drag(self.figure_id, event.instance_index, event)
@@ -190,6 +206,7 @@ class FigureView:
                         on_drag(self.figure_id, child[i], event)
 
                 self.body.on_drag(body_drag)
+                self.ghost.on_drag(body_drag)
         if on_click is not None:
             self.joints.on_click(lambda event: on_click(self.figure_id, event.instance_index,
                                                         event))
@@ -208,6 +225,7 @@ class FigureView:
                              event)
 
                 self.body.on_click(body_click)
+                self.ghost.on_click(body_click)
 
     def pick_joint(self, i: int, event) -> int:
         """The joint a click on body part ``i`` selects: the joint that turns the part, or the
@@ -234,44 +252,21 @@ class FigureView:
         return int(near) if ray_distance(jp[near]) < min(0.3 * length,
                                                          ray_distance(jp[j])) else j
 
-    def _joint_scale(self) -> float:
-        return 0.6 if self.display == "body" else 1.0
-
-    def _body(self, figure: Figure, points):
-        """Body instances ``(wxyz, positions, scales)`` in drawn world coordinates: the drawn
-        joint frames already hold the display turn, so only the scale is applied here."""
-        from ..rotations.quaternion import quat_apply, quat_multiply
-
-        jp, _, wr = points
-        sh, s = self.shapes, figure.display_scale
-        r = wr[sh.joint]
-        pos = jp[sh.joint] + quat_apply(r, sh.offset * s)
-        return (quat_multiply(r, sh.rotation).astype(np.float32), pos.astype(np.float32),
-                (sh.semi * s).astype(np.float32))
-
-    def set_display(self, display: str) -> None:
-        if display not in DISPLAYS:
-            raise ValueError(f"display must be one of {', '.join(DISPLAYS)}, got {display!r}")
-        if display == self.display:
-            return
-        self.display = display
-        if self.body is not None:
-            self.body.visible = display != "skeleton"
-            self.body.opacity = 0.45 if display == "both" else None
-        if self.bones is not None:
-            self.bones.visible = display != "body"
-        self.joints.visible = display != "body"
-        self.joints.batched_scales = np.full(len(self.skeleton.names),
-                                             self.radius * self._joint_scale(), np.float32)
+    def nodes(self) -> dict[str, object]:
+        """The figure's scene nodes by part: ``body``, ``ghost``, ``joints``, ``bones``."""
+        return {k: h for k, h in (("body", self.body), ("ghost", self.ghost),
+                                  ("joints", self.joints), ("bones", self.bones))
+                if h is not None}
 
     def update(self, figure: Figure) -> None:
         points = display_points(figure)
         jp, bp, bq, bs = figure_geometry(figure, self.start, self.end, points)
         self._jp = jp
         if self.body is not None:
-            bq_, bp_, _ = self._body(figure, points)
-            self.body.batched_positions = bp_
-            self.body.batched_wxyzs = bq_
+            bq_, bp_, _ = body_instances(figure, self.shapes, points)
+            for mesh in (self.body, self.ghost):
+                mesh.batched_positions = bp_
+                mesh.batched_wxyzs = bq_
         self.joints.batched_positions = jp.astype(np.float32)
         if self.bones is not None:
             self.bones.batched_positions = bp.astype(np.float32)
@@ -279,8 +274,39 @@ class FigureView:
             self.bones.batched_scales = bs.astype(np.float32)
 
     def remove(self) -> None:
-        if self.body is not None:
-            self.body.remove()
-        self.joints.remove()
-        if self.bones is not None:
-            self.bones.remove()
+        for handle in self.nodes().values():
+            handle.remove()
+
+
+class ClientDisplay:
+    """How one browser draws the figures (one of ``DISPLAYS``): every shared part its display
+    does not show is shadowed, for this client only, by an invisible client-scoped frame of the
+    same name (viser draws a client's own node of a name instead of the shared one)."""
+
+    def __init__(self, client, display: str = "body"):
+        import threading
+
+        self.client = client
+        self.display = display
+        self._hidden: dict[str, object] = {}  # node name -> the client's invisible stand-in
+        self._lock = threading.Lock()
+
+    def apply(self, views, display: str | None = None) -> None:
+        """Show ``views`` (``FigureView``s) in ``display`` (default: the current one)."""
+        if display is not None and display not in DISPLAYS:
+            raise ValueError(f"display must be one of {', '.join(DISPLAYS)}, got {display!r}")
+        with self._lock:
+            if display is not None:
+                self.display = display
+            keep = DISPLAY_PARTS[self.display]
+            want = {h.name for v in views for part, h in v.nodes().items() if part not in keep}
+            for name in set(self._hidden) - want:
+                self._hidden.pop(name).remove()
+            for name in sorted(want - set(self._hidden)):
+                self._hidden[name] = self.client.scene.add_frame(name, show_axes=False,
+                                                                 visible=False)
+
+    def hidden(self) -> set[str]:
+        """The shared nodes this client does not draw."""
+        with self._lock:
+            return set(self._hidden)

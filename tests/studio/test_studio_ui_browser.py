@@ -1,0 +1,70 @@
+"""The studio's tabbed panel in a real browser: the default scene not covered by the panel (the
+docs' screenshot), the Help tab, and the Display switch changing one browser's view only."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import pytest
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from test_studio_browser import (  # noqa: E402
+    ARTIFACTS,
+    browser,  # noqa: F401  (the module's fixtures: one Chromium, one studio)
+    figure_pixels,
+    framed_camera,
+    newest_session,
+    open_page,
+    studio,  # noqa: F401
+    wait_for,
+)
+
+pytest.importorskip("viser")
+
+
+def test_tabs_help_and_a_display_of_ones_own(browser, studio):  # noqa: F811
+    ctx1, page1 = open_page(browser, studio.url, cheap=False)
+    s1 = newest_session(studio)
+    ctx2, page2 = open_page(browser, studio.url)
+    s2 = newest_session(studio, known={s1.client.client_id})
+    try:
+        for role, name in (("tab", "Pose"), ("tab", "Help"), ("combobox", "Mode")):
+            page1.get_by_role(role, name=name).first.wait_for(timeout=30000)
+        figures = list(studio.state.figures())
+        for s in (s1, s2):
+            framed_camera(s.client)
+        time.sleep(1.0)
+        ARTIFACTS.mkdir(exist_ok=True)
+        shots = {}
+        for key, page in (("1", page1), ("2", page2)):
+            shots[key] = ARTIFACTS / f"tabs_default_{key}.png"
+            page.screenshot(path=str(shots[key]))
+        before = {k: [figure_pixels(shots[k], s.client, f) for f in figures]
+                  for k, s in (("1", s1), ("2", s2))}
+        assert min(before["1"]) > 200, before  # every figure drawn, none behind the panel
+
+        page1.get_by_role("tab", name="Help").click()
+        page1.get_by_text("Ctrl+Shift+Z").first.wait_for(timeout=30000)
+        page1.get_by_role("tab", name="View").click()
+        page1.get_by_role("combobox", name="Display").click()
+        page1.get_by_role("option", name="skeleton", exact=True).click()
+        wait_for(lambda: s1.view.display == "skeleton", what="user 1's skeleton display")
+        time.sleep(2.0)
+        for key, page in (("1", page1), ("2", page2)):
+            page.screenshot(path=str(ARTIFACTS / f"tabs_skeleton_{key}.png"))
+        after1 = [figure_pixels(ARTIFACTS / "tabs_skeleton_1.png", s1.client, f)
+                  for f in figures]
+        after2 = [figure_pixels(ARTIFACTS / "tabs_skeleton_2.png", s2.client, f)
+                  for f in figures]
+        # user 1 sees sticks (far fewer figure-coloured pixels), user 2 still sees bodies
+        assert all(a < 0.6 * b for a, b in zip(after1, before["1"], strict=True)), (
+            after1, before["1"])
+        assert all(a > 0.8 * b for a, b in zip(after2, before["2"], strict=True)), (
+            after2, before["2"])
+        assert s2.view.display == "body" and s2.display_dd.value == "body"
+    finally:
+        ctx1.close()
+        ctx2.close()
