@@ -197,3 +197,77 @@ def test_an_upload_is_parsed_once_and_undone_in_one_step(studio, sessions, monke
     assert calls == [False]  # parsed once, with no external file allowed
     assert s.undo() == f"add {fig.name}"
     assert [f.id for f in studio.state.figures()] == before
+
+
+def test_a_drag_on_a_bone_or_body_part_turns_its_joint(studio, sessions):
+    """Free rotate: a drag that starts on the forearm (bone or body part, e.g. a forearm
+    pointing at the camera covers the wrist's sphere) turns the elbow; before, bones had no
+    drag handler, so such a drag fell through to the camera."""
+    import asyncio
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from manikin.studio.scene import display_points
+
+    s, _ = sessions
+    s.set_mode("free rotate")
+    view = studio.views["adult"]
+    sk = view.skeleton
+    elbow = sk.index("l_elbow")
+    for mesh, index in ((view.bones, int(np.flatnonzero(view.start == elbow)[0])),
+                        (view.body, int(np.flatnonzero(view.shapes.joint == elbow)[0]))):
+        fig = studio.state.figure("adult")
+        jp = display_points(fig)[0]
+        tip = jp[int(np.flatnonzero(sk.parents == elbow)[0])]
+        grab = 0.5 * (jp[elbow] + tip)
+        before = fig.pose.rotations[elbow].copy()
+        (callback,) = [e.callback for e in mesh._impl.drag_cb]
+        for phase, end in (("start", grab), ("update", grab + [0.0, 0.06, 0.04]),
+                           ("end", grab + [0.0, 0.1, 0.06])):
+            event = SimpleNamespace(client=s.client, client_id=s.client.client_id,
+                                    instance_index=index, phase=phase,
+                                    start_position=tuple(grab), end_position=tuple(end))
+            asyncio.run(callback(event))
+        after = studio.state.figure("adult").pose.rotations[elbow]
+        assert abs(float(np.dot(before, after))) < 1.0 - 1e-6, mesh.name
+        assert s.state.undo_label(s.client.client_id) == "turn l_elbow of Adult"
+        s.undo()
+    s.set_mode("rings")
+
+
+def test_free_rotate_steps_never_jump_a_shoulder_to_its_limits():
+    """Small gizmo turns (2°) of the adult's left shoulder from random poses inside its limits:
+    near its gimbal lock (Z at 90°) the clipped Euler decomposition used to swing the shoulder
+    by up to 77° on one update and back on the next."""
+    import math
+
+    import numpy as np
+
+    from manikin import models
+    from manikin.rotations.quaternion import quat_from_axis_angle, quat_multiply
+    from manikin.studio.app import add_on_ground
+    from manikin.studio.state import StudioState
+
+    st = StudioState()
+    sk = models.humanoid(stature=1.75, loa=2, age="adult")
+    add_on_ground(st, sk, x=0.0, figure_id="a")
+    j = sk.index("l_shoulder")
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for _ in range(6):
+        st.reset_pose("a")
+        for d, a in enumerate(rng.uniform(sk.lower[j], sk.upper[j])):
+            st.set_dof("a", j, d, float(a))
+        q = st.figure("a").pose.rotations[j].copy()
+        for _ in range(30):
+            axis = rng.normal(size=3)
+            req = quat_multiply(q, quat_from_axis_angle(axis / np.linalg.norm(axis),
+                                                        math.radians(2)))
+            applied = st.set_joint_rotation("a", j, req)
+            step = 2 * math.degrees(math.acos(min(1.0, abs(float(np.dot(applied, q))))))
+            worst = max(worst, step)
+            q = applied
+            a = st.figure("a").angles[j]
+            assert np.all(a >= sk.lower[j] - 1e-9) and np.all(a <= sk.upper[j] + 1e-9)
+    assert worst < 10.0, worst  # the requested turn is 2°; before the fix 65°

@@ -36,6 +36,9 @@ def test_tabs_help_and_a_display_of_ones_own(browser, studio):  # noqa: F811
         figures = list(studio.state.figures())
         for s in (s1, s2):
             framed_camera(s.client)
+        close = page1.locator(".mantine-Notification-closeButton")  # "software WebGL" notice
+        if close.count():
+            close.first.click()
         time.sleep(1.0)
         ARTIFACTS.mkdir(exist_ok=True)
         shots = {}

@@ -376,13 +376,18 @@ class BallDrag:
         self._drag: dict | None = None
 
     def drag(self, figure_id: str, joint: int, phase: str, grab, pointer) -> np.ndarray | None:
+        """A drag of ``joint``'s sphere: its parent turns (``turn``)."""
+        p = int(self.state.figure(figure_id).skeleton.parents[joint])
+        return None if p < 0 else self.turn(figure_id, p, phase, grab, pointer)
+
+    def turn(self, figure_id: str, p: int, phase: str, grab, pointer) -> np.ndarray | None:
+        """Turn joint ``p`` about its centre so that the drawn point ``grab`` (where the drag
+        started, on anything ``p`` carries) follows ``pointer``; returns the local rotation
+        applied."""
         fig = self.state.figure(figure_id)
-        p = int(fig.skeleton.parents[joint])
-        if p < 0:
-            return None
         jp, _, wr = display_points(fig)
-        if phase == "start" or self._drag is None or self._drag["joint"] != (figure_id, joint):
-            self._drag = {"joint": (figure_id, joint), "v0": np.asarray(grab, float) - jp[p],
+        if phase == "start" or self._drag is None or self._drag["joint"] != (figure_id, p):
+            self._drag = {"joint": (figure_id, p), "v0": np.asarray(grab, float) - jp[p],
                           "world": wr[p].copy()}
         d = self._drag
         v1 = np.asarray(pointer, float) - jp[p]

@@ -96,20 +96,20 @@ class ClientSession:
         self.view = ClientDisplay(client, display)
         self.tabs = gui.add_tab_group()
         self.tab: dict[str, object] = {}
-        for label, icon, build in self.tab_builders():
-            self.tab[label] = self.tabs.add_tab(label, icon=icon)
+        for label, build in self.tab_builders():
+            self.tab[label] = self.tabs.add_tab(label)
             with self.tab[label]:
                 build(gui)
 
     def tab_builders(self):
-        """The panel's tabs in order, ``(label, icon, build(gui))``: each tab's widgets are
-        made by its one function, the place where a new panel plugs in."""
-        return (("Pose", "hand-finger", self._build_pose_tab),
-                ("Animate", "player-play", self._build_animate_tab),
-                ("Figures", "users", self._build_figures_tab),
-                ("Files", "file-import", self._build_files_tab),
-                ("View", "eye", self._build_view_tab),
-                ("Help", "help", self._build_help_tab))
+        """The panel's tabs in order, ``(label, build(gui))``: each tab's widgets are made by
+        its one function, the place where a new panel plugs in (one row of tabs holds six)."""
+        return (("Pose", self._build_pose_tab),
+                ("Animate", self._build_animate_tab),
+                ("Figures", self._build_figures_tab),
+                ("Files", self._build_files_tab),
+                ("View", self._build_view_tab),
+                ("Help", self._build_help_tab))
 
     # ---- the tabs -------
     def _build_pose_tab(self, gui) -> None:
@@ -325,17 +325,17 @@ class ClientSession:
             self.ik.follow()
 
     def joint_drag(self, figure_id: str, joint: int | None, event) -> None:
-        """A drag on a joint sphere (free rotate mode: the parent turns)."""
+        """A drag on a figure (free rotate mode): ``joint`` (the one the dragged part hangs
+        on: a sphere's parent, a bone's or body part's own joint) turns freely."""
         if self.mode != "free rotate" or joint is None:
             return
         cid = self.client.client_id
         if event.phase == "start":
             fig = self.state.figure(figure_id)
-            p = int(fig.skeleton.parents[int(joint)])
-            self.state.begin_step(cid, f"turn {fig.skeleton.names[max(p, 0)]} of {fig.name}")
+            self.state.begin_step(cid, f"turn {fig.skeleton.names[int(joint)]} of {fig.name}")
         try:
             with self.state.acting(cid):
-                self.ball.drag(figure_id, int(joint), event.phase,
+                self.ball.turn(figure_id, int(joint), event.phase,
                                np.asarray(event.start_position), np.asarray(event.end_position))
         finally:
             if event.phase == "end":

@@ -127,6 +127,65 @@ def angles_from_rotation(skeleton: Skeleton, j: int, rotation, previous=None) ->
     return wrap_angles(skeleton, [j], best[None])[0]
 
 
+def _turn_between(a, b) -> np.ndarray:
+    """Rotation vector ``(3,)`` (radians) of ``inverse(a) * b``: the turn from ``a`` to ``b``
+    in ``a``'s frame, the short way."""
+    d = quat_multiply(quat_inverse(a), b)
+    if d[0] < 0:
+        d = -d
+    s = float(np.linalg.norm(d[1:]))
+    return d[1:] * (2.0 * math.atan2(s, float(d[0])) / s) if s > 1e-12 else 2.0 * d[1:]
+
+
+def _local_angles(skeleton: Skeleton, j: int, rotation, start, iterations: int = 12,
+                  damping: float = 0.1) -> np.ndarray:
+    """Angles moved continuously from ``start`` toward ``rotation`` inside the per-axis
+    limits: damped least squares on the joint's own angle -> rotation map, so near a gimbal
+    lock the angles do not leap (an Euler decomposition there swings two angles by up to π)."""
+    n = len(joint_dofs(skeleton, j))
+    lo = np.asarray(skeleton.lower[j, :n], dtype=np.float64)
+    hi = np.asarray(skeleton.upper[j, :n], dtype=np.float64)
+    a = np.array(start, dtype=np.float64)
+    h = 1e-6
+    for _ in range(iterations):
+        q = rotation_from_angles(skeleton, j, a)
+        e = _turn_between(q, rotation)
+        if float(np.linalg.norm(e)) < 1e-10:
+            break
+        jac = np.empty((3, n))
+        for k in range(n):
+            b = a.copy()
+            b[k] += h
+            jac[:, k] = _turn_between(q, rotation_from_angles(skeleton, j, b)) / h
+        step = jac.T @ np.linalg.solve(jac @ jac.T + damping ** 2 * np.eye(3), e)
+        a[:n] = np.clip(a[:n] + step, lo, hi)
+    return a
+
+
+def angles_toward(skeleton: Skeleton, j: int, rotation, previous, limits: bool = True):
+    """DOF angles ``(3,)`` that turn joint ``j`` as close to the local ``rotation (4,)`` as its
+    per-axis limits allow, continuing from the ``previous`` angles (the gizmo's and a joint
+    drag's update). Without ``limits`` it is the exact decomposition. With them, the exact
+    decomposition clipped to the limits and a continuous solve from ``previous`` are both
+    tried and the one nearest the rotation asked for (then nearest the previous rotation)
+    wins: near a gimbal lock the clipped decomposition can land far from both, which showed
+    as a shoulder jumping to its limits and back on one update."""
+    exact = angles_from_rotation(skeleton, j, rotation, previous)
+    if not limits or len(joint_dofs(skeleton, j)) < 2:
+        return clamp_angles(skeleton, j, exact) if limits else exact
+    q = np.asarray(rotation, dtype=np.float64)
+    q_prev = rotation_from_angles(skeleton, j, previous)
+
+    def cost(a):
+        r = rotation_from_angles(skeleton, j, a)
+        return (float(np.linalg.norm(_turn_between(r, q))) +
+                0.5 * float(np.linalg.norm(_turn_between(r, q_prev))))
+
+    clipped = clamp_angles(skeleton, j, exact)
+    local = _local_angles(skeleton, j, q, clamp_angles(skeleton, j, previous))
+    return clipped if cost(clipped) <= cost(local) + 1e-12 else local
+
+
 def all_angles(skeleton: Skeleton, rotations, previous=None) -> np.ndarray:
     """DOF angles ``(J, 3)`` of a whole pose's local ``rotations (J, 4)``."""
     J = len(skeleton.names)

@@ -189,24 +189,26 @@ class FigureView:
             self.bones = scene.add_batched_meshes_simple(
                 f"{base}/bones", cverts, cfaces, bq, bp, batched_scales=bs,
                 batched_colors=shade, lod="off", cast_shadow=False, receive_shadow=False)
-        if on_drag is not None:
-            async def joint_drag(event):
-                on_drag(self.figure_id, event.instance_index, event)
+        if on_drag is not None:  # on_drag(figure id, the joint that turns, event)
+            parents = self.skeleton.parents
 
-            self.joints.on_drag(joint_drag)
-            if self.body is not None:
-                kids = {}
-                for k in range(1, len(self.skeleton.names)):
-                    kids.setdefault(int(self.skeleton.parents[k]), k)
-                child = [kids.get(int(j)) for j in self.shapes.joint]
-
-                async def body_drag(event):  # dragging a body part turns its joint
+            def turning(joint_of):
+                async def drag(event):
                     i = event.instance_index
-                    if i is not None and child[i] is not None:
-                        on_drag(self.figure_id, child[i], event)
+                    j = None if i is None else int(joint_of[int(i)])
+                    if j is not None and j >= 0:
+                        on_drag(self.figure_id, j, event)
+                return drag
 
-                self.body.on_drag(body_drag)
-                self.ghost.on_drag(body_drag)
+            # a joint's sphere turns its parent; a bone or a body part turns the joint that
+            # carries it (so a drag that starts on a foreshortened forearm turns the elbow
+            # instead of falling through to the camera)
+            self.joints.on_drag(turning(parents))
+            if self.bones is not None:
+                self.bones.on_drag(turning(self.start))
+            if self.body is not None:
+                for mesh in (self.body, self.ghost):
+                    mesh.on_drag(turning(self.shapes.joint))
         if on_click is not None:
             self.joints.on_click(lambda event: on_click(self.figure_id, event.instance_index,
                                                         event))

@@ -517,8 +517,8 @@ class StudioState:
         with self.lock:
             fig = self.figure(figure_id)
             j = self._joint(fig, joint)
-            angles = posing.angles_from_rotation(fig.skeleton, j, q / np.linalg.norm(q),
-                                                 fig.angles[j])
+            angles = posing.angles_toward(fig.skeleton, j, q / np.linalg.norm(q),
+                                          fig.angles[j], limits)
             fig = self._with_joint(fig, j, angles, limits)
             self._commit(fig, f"turn {fig.skeleton.names[j]} of {fig.name}")
             out = fig.pose.rotations[j].copy()
