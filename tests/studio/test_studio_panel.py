@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 
+import numpy as np
 import pytest
 
 pytest.importorskip("viser")
@@ -271,3 +273,31 @@ def test_free_rotate_steps_never_jump_a_shoulder_to_its_limits():
             a = st.figure("a").angles[j]
             assert np.all(a >= sk.lower[j] - 1e-9) and np.all(a <= sk.upper[j] + 1e-9)
     assert worst < 10.0, worst  # the requested turn is 2°; before the fix 65°
+
+
+def test_one_edit_computes_the_figure_fk_once_for_every_client(studio, sessions, monkeypatch):
+    """§8: with C browsers watching (here 2 sessions, one with rings on the edited joint), an
+    edit costs one FK of the figure: the render pass and every panel share the figure's cached
+    world pose (before: 2C+2)."""
+    import manikin.kinematics as kinematics
+
+    s, other = sessions
+    fig = studio.state.figure("dog")
+    j = int(np.flatnonzero(np.array(fig.skeleton.n_axes) > 0)[1])
+    s.select("dog", j)
+    other.select("dog", j)
+    wait_for(lambda: studio.push_count and not studio._dirty, what="a quiet scene")
+    calls = []
+    real = kinematics.forward_kinematics
+
+    def counting(skeleton, *args, **kwargs):
+        calls.append(skeleton.name)
+        return real(skeleton, *args, **kwargs)
+
+    monkeypatch.setattr(kinematics, "forward_kinematics", counting)
+    pushes = studio.push_count
+    with studio.state.acting(s.client.client_id):
+        studio.state.set_dof("dog", j, 0, 0.2)
+    wait_for(lambda: studio.push_count > pushes and not studio._dirty, what="the push")
+    time.sleep(0.5)
+    assert calls.count(fig.skeleton.name) == 1, calls

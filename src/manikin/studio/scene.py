@@ -94,7 +94,12 @@ def quat_from_z_to(d: np.ndarray) -> np.ndarray:
 
 def display_points(figure: Figure):
     """Drawn world positions (metres) of the joints ``(J, 3)`` and end sites ``(E, 3)``, and
-    the joints' drawn world rotations ``(J, 4)`` (``display_rotation`` included)."""
+    the joints' drawn world rotations ``(J, 4)`` (``display_rotation`` included); read-only,
+    computed once per figure (``Figure.cached``)."""
+    return figure.cached("display", lambda: _display_points(figure))
+
+
+def _display_points(figure: Figure):
     from ..kinematics import end_site_positions
 
     wr, wp = figure.world()

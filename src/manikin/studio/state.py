@@ -84,11 +84,27 @@ class Figure:
     duration: float = 2.0
 
     def world(self):
-        """``(world_rotations (J, 4), world_positions (J, 3))`` in the figure's units."""
+        """``(world_rotations (J, 4), world_positions (J, 3))`` in the figure's units
+        (read-only arrays). A figure never changes (an edit makes a new one), so its FK is
+        computed once, on first use, and shared by the render pass and every client."""
+        return self.cached("world", self._forward_kinematics)
+
+    def _forward_kinematics(self):
         from ..kinematics import forward_kinematics
 
         p = self.pose
         return forward_kinematics(self.skeleton, p.rotations, p.root_position, p.translations)
+
+    def cached(self, key: str, compute):
+        """``compute()`` once per figure (its arrays made read-only), then the stored value."""
+        store = self.__dict__.setdefault("_cache", {})
+        if key not in store:
+            value = compute()
+            for a in value if isinstance(value, tuple) else (value,):
+                if isinstance(a, np.ndarray):
+                    a.flags.writeable = False
+            store[key] = value
+        return store[key]
 
 
 @dataclass(frozen=True)
