@@ -101,6 +101,97 @@ def edit_latency(studio, state, n: int = 40) -> tuple[float, float]:
     return statistics.median(out), out[int(0.95 * (len(out) - 1))]
 
 
+def edit_to_all_clients(studio, state, n_clients: int = 8, n: int = 30) -> tuple[float, float]:
+    """Median and 95th percentile seconds from a posing command until every one of
+    ``n_clients`` connected websocket clients has received a message it caused (one edit every
+    100 ms, so nothing is coalesced)."""
+    import statistics
+    import threading
+    import time
+
+    import viser
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    url = f"ws://127.0.0.1:{studio.port}/"
+    mark = [0.0]
+    got = [0.0] * n_clients  # arrival time of the first message after the mark
+    stop = threading.Event()
+
+    def client(k):
+        with connect(url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
+                     additional_headers=studio.auth_headers()) as ws:
+            while not stop.is_set():
+                try:
+                    ws.recv(timeout=0.2)
+                except TimeoutError:
+                    continue
+                except ConnectionClosed:
+                    return
+                now = time.perf_counter()
+                if mark[0] and got[k] < mark[0]:
+                    got[k] = now
+
+    threads = [threading.Thread(target=client, args=(k,), daemon=True)
+               for k in range(n_clients)]
+    for t in threads:
+        t.start()
+    time.sleep(3.0)  # connections open, initial scene sent
+    out = []
+    for i in range(n + 3):
+        time.sleep(0.1)
+        mark[0] = time.perf_counter()
+        state.set_dof("adult", 1, 0, 0.01 * (i % 20))
+        end = mark[0] + 5.0
+        while min(got) < mark[0] and time.perf_counter() < end:
+            time.sleep(0.0005)
+        if i >= 3 and min(got) >= mark[0]:
+            out.append(max(got) - mark[0])
+    stop.set()
+    for t in threads:
+        t.join(timeout=2)
+    out.sort()
+    return statistics.median(out), out[int(0.95 * (len(out) - 1))]
+
+
+def startup_to_scene(repeats: int = 3) -> float:
+    """Median seconds from launching ``manikin studio --port 0 --no-token`` (a new process)
+    until a websocket client has received the default scene's figure meshes."""
+    import os
+    import re
+    import statistics
+    import subprocess
+    import time
+
+    import viser
+    from websockets.sync.client import connect
+
+    times = []
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1] / "src"))
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        proc = subprocess.Popen([sys.executable, "-m", "manikin.cli", "studio", "--port", "0",
+                                 "--no-token"], stdout=subprocess.PIPE, text=True, env=env)
+        try:
+            port = None
+            for line in proc.stdout:
+                m = re.search(r"open http://127\.0\.0\.1:(\d+)/", line)
+                if m:
+                    port = int(m.group(1))
+                    break
+            with connect(f"ws://127.0.0.1:{port}/", max_size=None,
+                         subprotocols=[f"viser-v{viser.__version__}"]) as ws:
+                while True:
+                    msg = ws.recv(timeout=60)
+                    if isinstance(msg, bytes) and b"/figures/dog/body" in msg:
+                        break
+            times.append(time.perf_counter() - t0)
+        finally:
+            proc.terminate()
+            proc.wait(timeout=30)
+    return statistics.median(times)
+
+
 IK_EFFECTORS = ("l_radiocarpal", "r_radiocarpal", "l_talocrural", "r_talocrural", "skullbase")
 
 
@@ -249,5 +340,26 @@ def main(write: bool = False) -> str:
     return publish("Studio", text, write)
 
 
+def clients_main() -> str:
+    """Only the issue-11 §8 numbers: start-up to the scene, an edit to all of 8 clients."""
+    from manikin.studio.app import Studio, default_family
+    from manikin.studio.state import StudioState
+
+    start = startup_to_scene()
+    st = StudioState()
+    default_family(st)
+    studio = Studio(st, port=0).start()
+    try:
+        lat50, lat95 = edit_to_all_clients(studio, st, n_clients=8)
+    finally:
+        studio.stop()
+    return (f"start-up to the scene at a client: {start:.2f} s (median of 3); an edit to all of "
+            f"8 clients: median {lat50 * 1e3:.1f} ms, 95th percentile {lat95 * 1e3:.1f} ms\n"
+            + machine_markdown())
+
+
 if __name__ == "__main__":
-    main(write="--write" in sys.argv)
+    if "--clients" in sys.argv:
+        print(clients_main())
+    else:
+        main(write="--write" in sys.argv)

@@ -36,9 +36,10 @@ def test_tabs_help_and_a_display_of_ones_own(browser, studio):  # noqa: F811
         figures = list(studio.state.figures())
         for s in (s1, s2):
             framed_camera(s.client)
-        close = page1.locator(".mantine-Notification-closeButton")  # "software WebGL" notice
-        if close.count():
-            close.first.click()
+        try:  # viser's "software WebGL" notice, over the scene's corner
+            page1.locator(".mantine-Notification-closeButton").first.click(timeout=5000)
+        except Exception:  # no notice shown: nothing to close
+            pass
         time.sleep(1.0)
         ARTIFACTS.mkdir(exist_ok=True)
         shots = {}
@@ -50,7 +51,7 @@ def test_tabs_help_and_a_display_of_ones_own(browser, studio):  # noqa: F811
         assert min(before["1"]) > 200, before  # every figure drawn, none behind the panel
 
         page1.get_by_role("tab", name="Help").click()
-        page1.get_by_text("Ctrl+Shift+Z").first.wait_for(timeout=30000)
+        page1.get_by_text("orbit the camera").first.wait_for(timeout=30000)  # the help text
         page1.get_by_role("tab", name="View").click()
         page1.get_by_role("combobox", name="Display").click()
         page1.get_by_role("option", name="skeleton", exact=True).click()
