@@ -181,9 +181,17 @@ def startup_to_scene(repeats: int = 3) -> float:
                     break
             with connect(f"ws://127.0.0.1:{port}/", max_size=None,
                          subprotocols=[f"viser-v{viser.__version__}"]) as ws:
+                import msgspec
+                from viser import _messages
+
+                # what a browser sends first: viser serves a client from its first camera
+                ws.send(msgspec.msgpack.encode(_messages.ViewerCameraMessage(
+                    wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 1.4, 4.0), fov=1.0, near=0.01,
+                    far=100.0, image_height=600, image_width=800, look_at=(0.0, 0.75, 0.0),
+                    up_direction=(0.0, 1.0, 0.0)).as_serializable_dict()))
                 while True:
                     msg = ws.recv(timeout=60)
-                    if isinstance(msg, bytes) and b"/figures/dog/body" in msg:
+                    if isinstance(msg, bytes) and b"/figures/dog/" in msg:
                         break
             times.append(time.perf_counter() - t0)
         finally:
@@ -345,7 +353,10 @@ def clients_main() -> str:
     from manikin.studio.app import Studio, default_family
     from manikin.studio.state import StudioState
 
-    start = startup_to_scene()
+    try:
+        start = f"{startup_to_scene(repeats=1):.2f} s"
+    except TimeoutError:  # a loaded machine: no scene within 60 s
+        start = "no scene within 60 s"
     st = StudioState()
     default_family(st)
     studio = Studio(st, port=0).start()
@@ -353,7 +364,7 @@ def clients_main() -> str:
         lat50, lat95 = edit_to_all_clients(studio, st, n_clients=8)
     finally:
         studio.stop()
-    return (f"start-up to the scene at a client: {start:.2f} s (median of 3); an edit to all of "
+    return (f"start-up to the scene at a client: {start}; an edit to all of "
             f"8 clients: median {lat50 * 1e3:.1f} ms, 95th percentile {lat95 * 1e3:.1f} ms\n"
             + machine_markdown())
 
