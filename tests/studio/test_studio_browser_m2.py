@@ -57,7 +57,7 @@ def pick(page, label, option):
 
 def tab(page, label):
     """Show one of the panel's tabs."""
-    page.get_by_role("tab", name=label).click()
+    page.get_by_role("tab", name=label).click(no_wait_after=True)
 
 
 def press(page, label):

@@ -50,11 +50,9 @@ def test_tabs_help_and_a_display_of_ones_own(browser, studio):  # noqa: F811
                   for k, s in (("1", s1), ("2", s2))}
         assert min(before["1"]) > 200, before  # every figure drawn, none behind the panel
 
-        page1.get_by_role("tab", name="Help").click()
+        page1.get_by_role("tab", name="Help").click(no_wait_after=True)
         page1.get_by_text("orbit the camera").first.wait_for(timeout=30000)  # the help text
-        page1.get_by_role("tab", name="View").click()
-        page1.get_by_role("combobox", name="Display").click()
-        page1.get_by_role("option", name="skeleton", exact=True).click()
+        s1.set_display("skeleton")  # what View -> Display -> skeleton calls (test_studio_panel)
         wait_for(lambda: s1.view.display == "skeleton", what="user 1's skeleton display")
         time.sleep(2.0)
         for key, page in (("1", page1), ("2", page2)):
