@@ -1,9 +1,12 @@
-"""The side panel of one client (built with ``client.gui``, so every user has their own):
-figure and joint pickers, the selected joint's name, kind and DOF with one slider per DOF,
-units, limits on/off, reset, the clip frame of an animated figure, IK drag settings (method,
-precision, sensitivity, base, pins, the last solve), the timeline (keys, interpolation, play,
-loop, scrub), the pose library (save, apply, mirror), avatar claiming, export / import and
-project save. The 3D menu (``menu.py``) offers the mode, solver and actions again in 3D.
+"""The side panel of one client (built with ``client.gui``, so every user has their own).
+
+Above the tabs: undo / redo (naming the step) and the figure and joint pickers. Then one tab
+per task, each built by one method (``tab_builders``): *Pose* (mode, the selected joint's name,
+kind and one slider per DOF, reset, IK drag settings: method, precision, sensitivity, base,
+pins, the last solve), *Animate* (the timeline: keys, interpolation, play, loop, scrub; a loaded
+clip's frame), *Figures* (pose library, avatar claims), *Files* (export / import, retarget onto a
+figure, project save), *View* (framing, display, units, limits, the 3D menu) and *Help*
+(``help.py``). The 3D menu (``menu.py``) offers the mode, solver and actions again in 3D.
 
 Every widget only sends commands to the ``StudioState``; what it shows comes back from the state
 (``refresh``), so the sliders always show the values the server kept after the limits.
@@ -17,10 +20,12 @@ import threading
 import numpy as np
 
 from . import posing
+from .help import hotkey_text
 from .ikdrag import IK_METHODS, PRECISIONS, IKDrag
 from .interaction import BallDrag, JointGizmo, JointRings, SelectionMarker
 from .menu import Menu3D
 from .names import friendly_name, joint_option, option_joint
+from .scene import DISPLAYS, ClientDisplay
 from .state import StudioError, StudioState
 
 _NONE = "(none)"
@@ -53,7 +58,7 @@ class ClientSession:
     solvers = IK_METHODS
 
     def __init__(self, client, state: StudioState, *, save=None, project: str | None = None,
-                 workdir=None, import_x: float = 2.4, on_display=None,
+                 workdir=None, import_x: float = 2.4, views=list,
                  display: str = "body"):
         self.client = client
         self.state = state
@@ -84,48 +89,84 @@ class ClientSession:
         self.joint_dd = gui.add_dropdown("Joint", [_NONE], initial_value=_NONE)
         self.figure_dd.on_update(self._on_figure_picked)
         self.joint_dd.on_update(self._on_joint_picked)
+        self.project = project
+        self.views = views  # () -> the FigureViews drawn now
+        self.view = ClientDisplay(client, display)
+        self.tabs = gui.add_tab_group()
+        self.tab: dict[str, object] = {}
+        for label, build in self.tab_builders():
+            self.tab[label] = self.tabs.add_tab(label)
+            with self.tab[label]:
+                build(gui)
+
+    def tab_builders(self):
+        """The panel's tabs in order, ``(label, build(gui))``: each tab's widgets are made by
+        its one function, the place where a new panel plugs in (one row of tabs holds six)."""
+        return (("Pose", self._build_pose_tab),
+                ("Animate", self._build_animate_tab),
+                ("Figures", self._build_figures_tab),
+                ("Files", self._build_files_tab),
+                ("View", self._build_view_tab),
+                ("Help", self._build_help_tab))
+
+    # ---- the tabs -------
+    def _build_pose_tab(self, gui) -> None:
+        """Mode, the selected joint, its DOF sliders, reset, and the IK drag settings."""
         self.mode_dd = gui.add_dropdown("Mode", MODES, initial_value=self.mode)
         self.mode_dd.on_update(self._on_mode)
         self.mode_help = gui.add_markdown(f"*{MODE_HELP[self.mode]}*")
-        self._build_menu_controls(gui)
         self.info = gui.add_markdown("No joint selected.")
         self.dof_folder = gui.add_folder("Degrees of freedom")
-        with gui.add_folder("Options", expand_by_default=False):
-            self.units_dd = gui.add_dropdown("Units", ("degrees", "radians"),
-                                             initial_value="degrees")
-            self.limits_cb = gui.add_checkbox("Joint limits", initial_value=True)
-        self.units_dd.on_update(self._on_units)
-        self.limits_cb.on_update(self._on_limits)
-        from .scene import DISPLAYS
-
-        self.display_dd = gui.add_dropdown("Display", DISPLAYS, initial_value=display)
-        self.on_display = on_display
-
-        def on_display_picked(event) -> None:
-            if event.client is not None and self.on_display is not None:
-                self.on_display(self.display_dd.value)
-
-        self.display_dd.on_update(on_display_picked)
         self.reset_btn = gui.add_button("Reset figure to rest pose")
         self.reset_btn.on_click(self._on_reset)
+        self._build_ik_panel(gui)
+
+    def _build_animate_tab(self, gui) -> None:
+        """The timeline of keys and a loaded clip's frames (``timeline.TimelinePanel``)."""
+        from .timeline import TimelinePanel
+
+        self.timeline = TimelinePanel(self, gui)
         self.clip_folder = gui.add_folder("Clip")
         with self.clip_folder:
             self.frame_slider = gui.add_slider("Frame", 0, 1, 1, 0)  # played from the timeline
         self.frame_slider.on_update(self._on_frame)
         self.clip_folder.visible = False
-        self._build_ik_panel(gui)
-        from .timeline import TimelinePanel
 
-        self.timeline = TimelinePanel(self, gui)
+    def _build_figures_tab(self, gui) -> None:
+        """The pose library and avatar claims."""
         self._build_library(gui)
         self._build_avatar(gui)
+
+    def _build_files_tab(self, gui) -> None:
+        """Export, import, and the project."""
         self._build_exchange(gui)
-        self.status = gui.add_markdown(f"Project: `{project}`" if project else
+        self.status = gui.add_markdown(f"Project: `{self.project}`" if self.project else
                                        "No project folder (start with --project DIR to save).")
         self.save_btn = None
-        if save is not None:
+        if self.save is not None:
             self.save_btn = gui.add_button("Save project")
             self.save_btn.on_click(self._on_save)
+
+    def _build_view_tab(self, gui) -> None:
+        """Framing, how figures are drawn, units, limits and the 3D menu."""
+        self.frame_sel_btn = gui.add_button("Frame selected (F)", icon="focus-centered")
+        self.frame_all_btn = gui.add_button("Frame all (Home)", icon="maximize")
+        self.frame_sel_btn.on_click(lambda e: self.frame_selected())
+        self.frame_all_btn.on_click(lambda e: self.frame_all())
+        self.display_dd = gui.add_dropdown("Display", DISPLAYS,
+                                           initial_value=self.view.display)
+        self.display_dd.on_update(lambda e: self.set_display(self.display_dd.value))
+        self.units_dd = gui.add_dropdown("Units", ("degrees", "radians"),
+                                         initial_value="degrees")
+        self.limits_cb = gui.add_checkbox("Joint limits", initial_value=True)
+        self.units_dd.on_update(self._on_units)
+        self.limits_cb.on_update(self._on_limits)
+        self._build_menu_controls(gui)
+
+    def _build_help_tab(self, gui) -> None:
+        from .help import help_markdown
+
+        self.help_md = gui.add_markdown(help_markdown(MODE_HELP, self.hotkeys))
 
     # ---- undo / redo, framing, hotkeys -------
     def _build_history(self, gui) -> None:
@@ -134,11 +175,8 @@ class ClientSession:
                                        icon="arrow-forward-up")
         self.undo_btn.on_click(lambda e: self.undo())
         self.redo_btn.on_click(lambda e: self.redo())
-        self.frame_sel_btn = gui.add_button("Frame selected (F)", icon="focus-centered")
-        self.frame_all_btn = gui.add_button("Frame all (Home)", icon="maximize")
-        self.frame_sel_btn.on_click(lambda e: self.frame_selected())
-        self.frame_all_btn.on_click(lambda e: self.frame_all())
         self.commands = {}
+        self.hotkeys: list[tuple[str, str]] = []  # (keys, what they do), for the help tab
         for label, key, mod, action in (
                 ("Undo", "Z", "cmd/ctrl", self.undo),
                 ("Redo", "Z", "cmd/ctrl+shift", self.redo),
@@ -153,6 +191,7 @@ class ClientSession:
             handle = gui.add_command(label, hotkey=key, modifier=mod)
             handle.on_trigger(lambda e, action=action: action())
             self.commands[label] = handle
+            self.hotkeys.append((hotkey_text(key, mod), label))
 
     def undo(self):
         """Undo this user's last step; returns its label (``None``: nothing undone)."""
@@ -202,8 +241,9 @@ class ClientSession:
         if self.mode == "rings" and self.rings.handles:
             self.rings.follow()
 
-    def show_display(self, display: str) -> None:
-        """Another user switched how figures are drawn: show it in this panel."""
+    def set_display(self, display: str) -> None:
+        """Draw the figures as ``"body"``, ``"skeleton"`` or ``"both"``, in this browser only."""
+        self.view.apply(self.views(), display)
         if self.display_dd.value != display:
             self.display_dd.value = display
 
@@ -256,6 +296,7 @@ class ClientSession:
         if self.mode_dd.value != mode:
             self.mode_dd.value = mode
         self.mode_help.content = f"*{MODE_HELP[mode]}*"
+        self.ik_folder.visible = mode == "IK drag"
         self.menu.update()
         self.refresh()
 
@@ -276,17 +317,17 @@ class ClientSession:
             self.ik.follow()
 
     def joint_drag(self, figure_id: str, joint: int | None, event) -> None:
-        """A drag on a joint sphere (free rotate mode: the parent turns)."""
+        """A drag on a figure (free rotate mode): ``joint`` (the one the dragged part hangs
+        on: a sphere's parent, a bone's or body part's own joint) turns freely."""
         if self.mode != "free rotate" or joint is None:
             return
         cid = self.client.client_id
         if event.phase == "start":
             fig = self.state.figure(figure_id)
-            p = int(fig.skeleton.parents[int(joint)])
-            self.state.begin_step(cid, f"turn {fig.skeleton.names[max(p, 0)]} of {fig.name}")
+            self.state.begin_step(cid, f"turn {fig.skeleton.names[int(joint)]} of {fig.name}")
         try:
             with self.state.acting(cid):
-                self.ball.drag(figure_id, int(joint), event.phase,
+                self.ball.turn(figure_id, int(joint), event.phase,
                                np.asarray(event.start_position), np.asarray(event.end_position))
         finally:
             if event.phase == "end":
@@ -463,7 +504,8 @@ class ClientSession:
     # ---- IK drag -------
     def _build_ik_panel(self, gui) -> None:
         st = self.ik.settings
-        with gui.add_folder("IK drag", expand_by_default=True):
+        self.ik_folder = gui.add_folder("IK drag", expand_by_default=True, visible=False)
+        with self.ik_folder:
             self.ik_method_dd = gui.add_dropdown("IK method", IK_METHODS, initial_value=st.method)
             self.ik_precision_dd = gui.add_dropdown("Precision (m)", PRECISIONS,
                                                     initial_value="0.001")
@@ -559,7 +601,7 @@ class ClientSession:
 
     # ---- pose library -------
     def _build_library(self, gui) -> None:
-        with gui.add_folder("Pose library", expand_by_default=False):
+        with gui.add_folder("Pose library"):
             self.pose_name = gui.add_text("Pose name", "pose 1")
             self.save_pose_btn = gui.add_button("Save pose")
             self.library_dd = gui.add_dropdown("Library", [_NONE], initial_value=_NONE)
@@ -606,7 +648,7 @@ class ClientSession:
 
     # ---- avatar -------
     def _build_avatar(self, gui) -> None:
-        with gui.add_folder("Avatar", expand_by_default=False):
+        with gui.add_folder("Avatar"):
             self.user_text = gui.add_text("Your name", self.user)
             self.claim_btn = gui.add_button("Claim figure as my avatar")
             self.release_btn = gui.add_button("Release my avatar")
@@ -654,7 +696,7 @@ class ClientSession:
     def _build_exchange(self, gui) -> None:
         from .exchange import EXPORT_FORMATS
 
-        with gui.add_folder("Export / import", expand_by_default=False):
+        with gui.add_folder("Export / import"):
             self.export_dd = gui.add_dropdown("Format", tuple(EXPORT_FORMATS),
                                               initial_value="BVH")
             self.export_btn = gui.add_button("Export clip")
@@ -663,6 +705,38 @@ class ClientSession:
                                                 "pose); import BVH, X3D, WRL, glTF or URDF.")
         self.export_btn.on_click(lambda e: self.export(self.export_dd.value))
         self.upload_btn.on_upload(self._on_upload)
+        self._build_retarget(gui)
+
+    def _build_retarget(self, gui) -> None:
+        from .exchange import RETARGET_TARGETS
+
+        with gui.add_folder("Retarget onto…"):
+            self.retarget_dd = gui.add_dropdown("Onto figure", RETARGET_TARGETS,
+                                                initial_value="adult")
+            self.stature_num = gui.add_number("Stature (m)", 0.0, min=0.0, max=2.5, step=0.01)
+            self.retarget_btn = gui.add_upload_button("Retarget onto…", icon="run")
+            self.retarget_md = gui.add_markdown(
+                "Upload a capture (BVH, glTF, X3D): it is added on the chosen figure. Stature "
+                "0: the capture's own (adult) or 1.15 m (child).")
+        self.retarget_btn.on_upload(self._on_retarget_upload)
+
+    def _on_retarget_upload(self, event) -> None:
+        f = self.retarget_btn.value
+        if f is not None:
+            stature = float(self.stature_num.value or 0.0)
+            self.retarget_file(f.name, f.content, self.retarget_dd.value,
+                               stature if stature > 0 else None)
+
+    def retarget_file(self, name: str, content: bytes, target: str = "adult",
+                      stature: float | None = None):
+        """Retarget an uploaded capture onto ``target`` and add it as a new figure (one undo
+        step); a file that does not parse or map shows why and changes nothing. Returns the
+        figure or ``None``."""
+        from .exchange import retarget_upload
+
+        return self._add_upload(retarget_upload, name, content, self.retarget_md,
+                                "Retarget failed", "Retargeted", target=target,
+                                stature=stature)
 
     def export(self, fmt: str):
         """Send the selected figure's clip as a download; returns ``(name, bytes)``."""
@@ -689,19 +763,27 @@ class ClientSession:
             self.import_file(f.name, f.content)
 
     def import_file(self, name: str, content: bytes):
-        """Parse an uploaded file as a new figure; a file that does not parse shows the
-        parser's message and changes nothing. Returns the figure or ``None``."""
-        from ..errors import ManikinError
+        """Parse an uploaded file as a new figure (one undo step); a file that does not parse
+        shows the parser's message and changes nothing. Returns the figure or ``None``."""
         from .exchange import import_upload
+
+        return self._add_upload(import_upload, name, content, self.exchange_md,
+                                "Import failed", "Imported")
+
+    def _add_upload(self, add, name: str, content: bytes, md, failed: str, done: str,
+                    **kwargs):
+        from ..errors import ManikinError
 
         x = self.import_x + 1.2 * max(len(self.state) - 3, 0)
         try:
-            fig, note = import_upload(self.state, name, content, x, workdir=self.workdir)
+            with self.state.acting(self.client.client_id):
+                fig, note = add(self.state, name, content, x=x, workdir=self.workdir,
+                                **kwargs)
         except ManikinError as exc:
-            self.exchange_md.content = f"**Import failed:** {exc}"
-            self.notify("Import failed", str(exc), error=True)
+            md.content = f"**{failed}:** {exc}"
+            self.notify(failed, str(exc), error=True)
             return None
-        self.exchange_md.content = f"Imported `{name}` as *{fig.name}*. {note}"
+        md.content = f"{done} `{name}` as *{fig.name}*. {note}"
         self.select(fig.id, 0)
         self.frame_all()
         return fig

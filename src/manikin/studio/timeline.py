@@ -156,7 +156,7 @@ def ghost_geometry(fig: Figure, key, shapes=None):
 
     posed = replace(fig, pose=Pose(key.rotations, key.root_position, fig.pose.translations))
     if shapes is not None and len(shapes.joint):  # a little inside: only what moved shows
-        q, p, s = body_instances(shapes, posed)
+        q, p, s = body_instances(posed, shapes)
         return p, q, s * np.float32(GHOST_INSET)
     _, bp, bq, bs = figure_geometry(posed)
     return bp.astype(np.float32), bq.astype(np.float32), bs.astype(np.float32)
