@@ -53,7 +53,7 @@ def test_the_panel_is_tabs_with_a_help_tab(sessions):
     s, _ = sessions
     assert list(s.tab) == ["Pose", "Animate", "Figures", "Files", "View", "Help"]
     for handle, tab in ((s.mode_dd, "Pose"), (s.ik_method_dd, "Pose"),
-                        (s.time_slider, "Animate"), (s.frame_slider, "Animate"),
+                        (s.timeline.time_slider, "Animate"), (s.frame_slider, "Animate"),
                         (s.library_dd, "Figures"), (s.claim_btn, "Figures"),
                         (s.export_btn, "Files"), (s.display_dd, "View"),
                         (s.units_dd, "View"), (s.help_md, "Help")):

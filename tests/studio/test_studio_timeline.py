@@ -148,7 +148,7 @@ def test_neighbour_keys_and_ghost_poses():
     np.testing.assert_allclose(gp, bp, atol=1e-6)
     np.testing.assert_allclose(np.abs(np.sum(gq * bq, axis=1)), 1.0, atol=1e-6)
     shapes = body_shapes(fig.skeleton)
-    wq, wp, ws = body_instances(shapes, fig)
+    wq, wp, ws = body_instances(fig, shapes)
     gp_, gq_, gs_ = ghost_geometry(fig, keys[1], shapes)  # the body's ellipsoids, inset
     np.testing.assert_allclose(gp_, wp, atol=1e-6)
     np.testing.assert_allclose(np.abs(np.sum(gq_ * wq, axis=1)), 1.0, atol=1e-6)
