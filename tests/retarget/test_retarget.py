@@ -186,3 +186,24 @@ def test_capture_proportions_put_the_joints_on_the_capture():
     assert r.ratio == pytest.approx(1.0, abs=1e-6)
     with pytest.raises(ManikinError, match="H-Anim figure"):
         retarget(m, manikin.load_urdf(H1, floating_base=True), proportions="capture")
+
+
+def test_a_knee_bent_sideways_does_not_swing_the_foot():
+    # PyBVH test2's right knee bends 7° sideways (a ball knee in the capture, its foot forward):
+    # turning the H-Anim thigh so its hinge knee follows that plane swung the foot, which its
+    # universal ankle cannot yaw back, 50-125° sideways. The thigh's turn now weighs the foot.
+    m = manikin.load_bvh(DATA / "bvh" / "pybvh_bvh_test2_yxz.bvh")
+    P = m.positions(end_sites=True)
+    ix = {n: i for i, n in enumerate(m.skeleton.names)}
+    th = P[:, ix["RightKnee"]] - P[:, ix["RightHip"]]
+    sh = P[:, ix["RightAnkle"]] - P[:, ix["RightKnee"]]
+    ft = P[:, ix["RightToe"]] - P[:, ix["RightAnkle"]]
+    n = np.cross(th, sh)
+    out_of_plane = np.degrees(np.arcsin(np.abs(np.sum(n * ft, -1)) / np.linalg.norm(n, axis=-1)
+                                        / np.linalg.norm(ft, axis=-1)))
+    assert out_of_plane.min() > 60  # the capture really is like that
+    seg = summary(retarget(m, "adult", contacts=False))
+    assert seg["per_segment_mean_deg"]["foot"] < 2.0
+    assert seg["per_segment_p95_deg"]["foot"] < 5.0
+    # the sideways bend itself is what a hinge knee cannot follow: the shank keeps ~7°
+    assert seg["per_segment_p95_deg"]["shank"] < 8.0

@@ -564,13 +564,29 @@ def _chains(skeleton, driven: dict, frozen: set) -> dict:
     return out
 
 
+def _rest_between(skeleton, chain) -> np.ndarray:
+    """Rest rotation ``(4,)`` of a chain's body ``B`` in the frame of its body ``A``."""
+    q = _ID
+    for x in chain.path:
+        q = quat_multiply(q, skeleton.rest_rotations[x])
+    return q
+
+
 def _plane_twist(skeleton, chains, driven, wanted) -> None:
     """Turn each upper limb segment about its own axis so that the hinge of the joint below it
     (a knee, an elbow) lies across the plane of the captured limb: then the hinge alone can
-    point the lower segment exactly. Blended out as the limb straightens (plane undefined)."""
+    point the lower segment exactly.
+
+    Where the segment after the lower one cannot turn about the lower one's axis either (the
+    H-Anim foot on its universal ankle, which only pitches and rolls), that segment's direction
+    depends on the same turn: the turn then minimises both segments' errors together (a rig
+    whose knee bends a few degrees sideways, as PyBVH test2's right knee, would otherwise swing
+    the foot 70° sideways). As the limb straightens the plane vanishes and the next segment (or,
+    without one, the capture's own twist) decides.
+    """
     by_role = {s.role: B for B, s in driven.items()}
     for side in "lr":
-        for upper, lower in (("knee", "ankle"), ("elbow", "wrist")):
+        for upper, lower, after in (("knee", "ankle", "toe"), ("elbow", "wrist", "hand_tip")):
             Bu, Bl = by_role.get(f"{side}_{upper}"), by_role.get(f"{side}_{lower}")
             if Bu is None or Bl is None:
                 continue
@@ -588,30 +604,67 @@ def _plane_twist(skeleton, chains, driven, wanted) -> None:
             su, sl = driven[Bu].src, driven[Bl].src
             if su is None or sl is None:
                 continue
-            tu = su / np.maximum(np.linalg.norm(su, axis=-1, keepdims=True), 1e-300)
-            tl = sl / np.maximum(np.linalg.norm(sl, axis=-1, keepdims=True), 1e-300)
-            # the lower segment's rest direction in the hinge frame fixes the cone it sweeps
-            u_low = quat_apply(q, quat_apply(quat_conjugate(q), chains[Bl].direction))
+            tu = _unit(su)
+            terms = [(_unit(sl), quat_apply(_rest_between(skeleton, ch), ch.direction), 0.0)]
+            Bf = by_role.get(f"{side}_{after}")
+            if Bf is not None and driven[Bf].src is not None and chains[Bf].A == Bl and sum(
+                    int(skeleton.n_axes[x]) for x in chains[Bf].moving) < 3:
+                q_f = quat_multiply(_rest_between(skeleton, ch), _rest_between(skeleton,
+                                                                               chains[Bf]))
+                terms.append((_unit(driven[Bf].src), quat_apply(q_f, chains[Bf].direction),
+                              _roll_slack(skeleton, chains[Bf], k_local, q_f)))
             k_w = quat_apply(wanted[Bu], k_local)
-            cos_b = float(np.dot(k_local, u_low / np.linalg.norm(u_low)))
-            # solve (R_t(phi) k_w) . tl = cos_b for phi about the upper segment's axis tu
-            k_par = np.sum(k_w * tu, -1, keepdims=True) * tu
-            k_perp = k_w - k_par
-            A = np.sum(k_par * tl, -1)
-            Bc = np.sum(k_perp * tl, -1)
-            C = np.sum(np.cross(tu, k_perp) * tl, -1)
-            R = np.hypot(Bc, C)
-            x = np.clip((cos_b - A) / np.maximum(R, 1e-12), -1.0, 1.0)
-            base = np.arctan2(C, Bc)
-            d = np.arccos(x)
-            p1 = (base + d + np.pi) % (2 * np.pi) - np.pi
-            p2 = (base - d + np.pi) % (2 * np.pi) - np.pi
-            phi = np.where(np.abs(p1) < np.abs(p2), p1, p2)
-            bend = np.arccos(np.clip(np.sum(tu * tl, -1), -1.0, 1.0))
-            w = np.clip((bend - np.radians(3.0)) / np.radians(5.0), 0.0, 1.0)
-            half = 0.5 * w * phi
+            phi = _best_turn(k_w, tu, [(t, float(np.dot(k_local, _unit(u))), slack)
+                                       for t, u, slack in terms])
+            half = 0.5 * phi
             rot = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * tu], axis=-1)
             wanted[Bu] = quat_multiply(rot, wanted[Bu])
+
+
+def _unit(v):
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+
+
+def _roll_slack(skeleton, chain, k_local, q) -> float:
+    """How far (radians) the chain's joint can tilt its segment out of the plane across the
+    hinge ``k_local`` (Bu's frame; ``q`` B's rest rotation in it): a universal ankle rolling
+    about an axis that is not the foot's own direction sweeps the foot sideways by up to the
+    angle between them."""
+    best = 0.0
+    u = _unit(quat_apply(q, chain.direction))
+    for x in chain.moving:
+        for a in skeleton.axes[x, :int(skeleton.n_axes[x])]:
+            a_w = _unit(quat_apply(q, a))  # rest rotations of H-Anim joints: near identity
+            if abs(float(np.dot(a_w, k_local))) < 0.5:
+                best = max(best, math.acos(min(1.0, abs(float(np.dot(a_w, u))))))
+    return best
+
+
+def _best_turn(k_w, axis, terms) -> np.ndarray:
+    """Angles ``(T,)`` about ``axis (T, 3)`` turning the hinge axis ``k_w (T, 3)`` so that every
+    segment ``(direction (T, 3), cos of its angle to the hinge, slack)`` of ``terms`` lies on
+    the cone the hinge lets it sweep, to within its slack (radians), in the least-squares sense
+    (the smallest turn among equals): a grid of 2° refined to 0.05°."""
+    k_par = np.sum(k_w * axis, -1, keepdims=True) * axis
+    k_perp = k_w - k_par
+    k_cross = np.cross(axis, k_perp)
+
+    def cost(phi):  # phi (T, m)
+        c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
+        k = k_par[:, None] + c * k_perp[:, None] + s * k_cross[:, None]
+        e = np.zeros(phi.shape)
+        for t, cos0, slack in terms:
+            a = np.arccos(np.clip(np.sum(k * t[:, None], -1), -1.0, 1.0))
+            e += np.maximum(np.abs(a - math.acos(min(max(cos0, -1.0), 1.0))) - slack, 0.0) ** 2
+        return e + 1e-6 * phi ** 2
+
+    T = k_w.shape[0]
+    grid = np.radians(np.arange(-180.0, 180.0, 2.0))
+    phi = grid[np.argmin(cost(np.broadcast_to(grid, (T, grid.size))), axis=1)]
+    fine = np.radians(np.arange(-2.0, 2.0001, 0.05))
+    cand = phi[:, None] + fine[None, :]
+    phi = cand[np.arange(T), np.argmin(cost(cand), axis=1)]
+    return (phi + np.pi) % (2 * np.pi) - np.pi
 
 
 class _Solver:
