@@ -138,12 +138,12 @@ def pin_limb(solver, trig, side, kind, pts, contact, which, wr, wp, root, rh_t, 
                 Y = Y - (Y @ up) * up + E[a:b].mean() * up
                 pin_at[a:b] = Y - Xq[a:b]
                 w[a:b] = 1.0
-                for r in range(1, ramp + 1):  # blend out around the run
+                for r in range(1, ramp + 1):  # fade the run's first and last correction out
                     f = 1.0 - r / (ramp + 1)
-                    for i in (a - r, b - 1 + r):
+                    for i, edge in ((a - r, a), (b - 1 + r, b - 1)):
                         if 0 <= i < T and which[i] == -1 and w[i] < f:
                             w[i] = f
-                            pin_at[i] = Y - Xq[i]
+                            pin_at[i] = Y - Xq[edge]
         goal = X_end + w[:, None] * pin_at
         F = np.flatnonzero(w > 0)
     else:

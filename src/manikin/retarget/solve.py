@@ -347,9 +347,10 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
         c, which = detect_contacts(P[:, [roles_s[r] for r in pts]], [rh_s[r] for r in pts],
                                    floor_s, up_t, dt, leg_s)
         contact[side], planted[side], foot_pts[side] = c, which, pts
-    dz = _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s,
-                        floor_s, ratio, up_t, dt)[:, None] * up_t
-    root, H_t = root + dz, H_t + dz
+    dz, dh = _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s,
+                            floor_s, ratio, up_t, dt)
+    dz = dz[:, None] * up_t
+    root, H_t = root + dz + (dh if contacts else 0.0), H_t + dz
     for side in "lr":
         c, which, pts = contact[side], planted[side], foot_pts[side]
         if contacts and c.any() and all(f"{side}_{r}" in trig.points for r in
@@ -390,34 +391,55 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
 
 
 def _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s, floor_s,
-                   ratio, up, dt) -> np.ndarray:
-    """Vertical correction ``(T,)`` of the root that puts the planted feet at their expected
-    height (the capture's scaled height above its floor, on the target's standing height),
-    interpolated between contacts and smoothed over 0.1 s: the legs, not the IK, carry the
-    body's height."""
+                   ratio, up, dt) -> tuple[np.ndarray, np.ndarray]:
+    """Corrections of the root, ``(T,)`` vertical and ``(T, 3)`` horizontal, that bring the
+    planted feet where ``contacts.pin_limb`` will pin them: at their expected height (the
+    capture's scaled height above its floor, on the target's standing height) and still over
+    each run of contact frames (the mean place). Interpolated between contacts and smoothed
+    over 0.1 s: the legs, not the IK, carry the body, so the IK is left with what two feet
+    disagree on (a near-straight leg turns a centimetre into degrees: to shorten by 1 cm a
+    knee bent 7° must bend to 19°)."""
+    from .contacts import _runs
+
     T = root.shape[0]
-    total = np.zeros(T)
-    count = np.zeros(T)
+    total, count = np.zeros(T), np.zeros(T)
+    htotal = np.zeros((T, 3))
     for side in "lr":
         for q, role in enumerate(foot_pts[side]):
             mask = planted[side] == q
             if not mask.any():
                 continue
-            nat = (_point_positions(wr, wp, trig.points[role]) + root) @ up
+            X = _point_positions(wr, wp, trig.points[role]) + root
+            nat = X @ up
             hq = P[:, roles_s[role]] @ up - floor_s - rh_s[role]
             E = rh_t[role] + ratio * np.maximum(hq, 0.0)
             total[mask] += (E - nat)[mask]
             count[mask] += 1
+            Xh = X - nat[:, None] * up
+            for a0, b0 in _runs(mask):
+                htotal[a0:b0] += Xh[a0:b0].mean(axis=0) - Xh[a0:b0]
+    return _fill_smooth(total, count, dt), _fill_smooth(htotal, count, dt)
+
+
+def _fill_smooth(total, count, dt) -> np.ndarray:
+    """``total / count`` where ``count > 0``, interpolated elsewhere, moving-averaged over
+    0.1 s (``(T,)`` or ``(T, 3)``)."""
+    T = count.shape[0]
     have = count > 0
     if not have.any():
-        return np.zeros(T)
+        return np.zeros_like(total)
     t = np.arange(T)
-    off = np.interp(t, t[have], total[have] / count[have])
+    mean = total[have] / (count[have] if total.ndim == 1 else count[have, None])
+    cols = [mean] if total.ndim == 1 else list(mean.T)
     n = max(1, int(round(0.1 / dt)))
-    if n > 1 and T > n:
-        kernel = np.ones(n) / n
-        off = np.convolve(np.pad(off, (n // 2, n - 1 - n // 2), mode="edge"), kernel, "valid")
-    return off
+    out = []
+    for col in cols:
+        off = np.interp(t, t[have], col)
+        if n > 1 and T > n:
+            off = np.convolve(np.pad(off, (n // 2, n - 1 - n // 2), mode="edge"),
+                              np.ones(n) / n, "valid")
+        out.append(off)
+    return out[0] if total.ndim == 1 else np.stack(out, axis=1)
 
 
 def _configuration(skeleton, rotations) -> np.ndarray:
