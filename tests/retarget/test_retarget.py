@@ -207,3 +207,21 @@ def test_a_knee_bent_sideways_does_not_swing_the_foot():
     assert seg["per_segment_p95_deg"]["foot"] < 5.0
     # the sideways bend itself is what a hinge knee cannot follow: the shank keeps ~7°
     assert seg["per_segment_p95_deg"]["shank"] < 8.0
+
+
+def test_batch_fit_shows_the_map_once_per_rig(tmp_path, capsys):
+    rigify, smpl = DATA / "rigs" / "rigify_walk.bvh", DATA / "rigs" / "smpl_walk.bvh"
+    assert main(["batch", "fit", str(rigify), str(smpl), "--out", str(tmp_path / "fit"),
+                 "--workers", "0", "--show-map", "-q"]) == 0
+    out = capsys.readouterr().out
+    # the same table as `manikin retarget --show-map`, one per rig, naming its clips
+    assert out.count("capture: ") == 2 and "clips: rigify_walk" in out
+    line = next(x for x in out.splitlines() if "DEF-shin.L" in x)
+    assert line.split() == ["l_knee", "DEF-shin.L", "->", "l_knee"]
+    assert "left_foot" in out and (tmp_path / "fit" / "smpl_walk.fit.bvh").exists()
+    assert main(["retarget", str(rigify), str(tmp_path / "r.bvh"), "--show-map", "-q"]) == 0
+    single = capsys.readouterr().out.splitlines()
+    assert [x for x in single if "DEF-" in x] == [x for x in out.splitlines() if "DEF-" in x]
+    assert main(["batch", "positions", str(smpl), "--out", str(tmp_path / "p"),
+                 "--show-map"]) == 1
+    assert "fit job only" in capsys.readouterr().err

@@ -50,6 +50,9 @@ def add_parser(subparsers) -> None:
                    help="fit: let the humanoid leave its joint limits (closer directions)")
     p.add_argument("--no-contacts", action="store_true",
                    help="fit: do not pin the feet the capture plants")
+    p.add_argument("--show-map", action="store_true",
+                   help="fit: print which capture joint drives which humanoid joint, once per "
+                        "rig (clips with the same joint names share a map)")
     p.add_argument("--no-resume", action="store_true",
                    help="redo every clip, even those whose outputs are complete")
     p.set_defaults(func=run)
@@ -66,7 +69,7 @@ def run(args) -> int:
         options.update(to=args.to, scale=args.scale, up=(args.up or "Y").upper())
     elif args.to:
         raise ManikinError("--to applies to the convert job only")
-    fit_only = (args.proportions, args.keep, args.no_limits, args.no_contacts)
+    fit_only = (args.proportions, args.keep, args.no_limits, args.no_contacts, args.show_map)
     if args.job == "fit":
         options.update(map=args.map, scale=args.scale,
                        up=None if args.up is None else args.up.upper(), stature=args.stature,
@@ -74,8 +77,8 @@ def run(args) -> int:
                        keep=(args.keep,) if args.keep else (), limits=not args.no_limits,
                        contacts=not args.no_contacts)
     elif any(fit_only):
-        raise ManikinError("--proportions, --keep, --no-limits and --no-contacts apply to the "
-                           "fit job only")
+        raise ManikinError("--proportions, --keep, --no-limits, --no-contacts and --show-map "
+                           "apply to the fit job only")
     if args.job == "stats":
         options.update(map=args.map, scale=args.scale,
                        up=None if args.up is None else args.up.upper(), stature=args.stature)
@@ -84,6 +87,8 @@ def run(args) -> int:
     if args.job == "positions" and (args.scale or args.up):
         raise ManikinError("positions are written in the file's own units and axes; "
                            "--scale and --up do not apply")
+    if args.show_map:
+        _show_maps(args)
     report = run_batch(args.job, args.inputs, args.out, workers=args.workers,
                        scheduler=args.scheduler, progress=not args.quiet,
                        resume=not args.no_resume, **options)
@@ -96,3 +101,28 @@ def run(args) -> int:
     for f in report.failed:
         print(f"manikin batch {args.job}: failed: {f['path']}: {f['error']}", file=sys.stderr)
     return 0 if report.ok else 1
+
+
+def _show_maps(args) -> None:
+    """Print the fit's joint map once per distinct rig of the corpus (before running it)."""
+    from ..batch.runner import collect_clips
+    from ..errors import ManikinError
+    from ..io.formats import load, to_motion
+    from ..retarget import map_table
+    from ._showmap import format_map
+
+    rigs = {}  # joint names -> (skeleton, [clip keys])
+    for key, path in collect_clips(args.inputs, args.out):
+        try:
+            sk = to_motion(load(path)).skeleton
+        except ManikinError:
+            continue  # the run reports it in failures.csv
+        rigs.setdefault(tuple(sk.names), (sk, []))[1].append(key)
+    for sk, keys in rigs.values():
+        clips = ", ".join(keys[:3]) + (f" and {len(keys) - 3} more" if len(keys) > 3 else "")
+        try:
+            smap, label, rows = map_table(sk, "adult", name_map=args.map, stature=args.stature)
+        except ManikinError as exc:
+            print(f"clips: {clips}: {exc}")
+            continue
+        print(format_map(smap, label, rows, clips))

@@ -73,13 +73,9 @@ def run(args) -> int:
                  stature=args.stature, proportions=args.proportions, keep=tuple(args.keep or ()),
                  contacts=not args.no_contacts, limits=limits)
     if args.show_map:
-        print(f"capture: {r.source_map.family} ({r.source_map.method} map); "
-              f"target: {r.target_label}")
-        w = max(len(t[1]) for t in r.map_table())
-        for role, cap, tgt in r.map_table():
-            print(f"  {role:<12} {cap:<{w}}  ->  {tgt}")
-        for note in r.notes:
-            print(f"  note: {note}")
+        from ._showmap import format_map
+
+        print(format_map(r.source_map, r.target_label, r.map_table()))
     m = r.motion
     up = str(r.skeleton.metadata.get("up", "Y")).upper()
     save(change_up(m, up) if up != "Y" else m, out)

@@ -12,8 +12,8 @@ See ``docs/retargeting.md`` for the method and its measured quality.
 """
 
 from .mapping import RigMap, auto_map
-from .solve import RetargetResult, estimate_units, retarget, source_map
+from .solve import RetargetResult, estimate_units, map_table, retarget, source_map
 from .targets import TargetRig, target_rig
 
-__all__ = ["RetargetResult", "RigMap", "TargetRig", "auto_map", "estimate_units", "retarget",
-           "source_map", "target_rig"]
+__all__ = ["RetargetResult", "RigMap", "TargetRig", "auto_map", "estimate_units", "map_table",
+           "retarget", "source_map", "target_rig"]

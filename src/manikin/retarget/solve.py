@@ -100,8 +100,25 @@ class RetargetResult:
     up_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))
 
     def map_table(self) -> list[tuple[str, str, str]]:
-        """``[(role, capture name, target name)]`` (for ``--show-map``)."""
-        return [(r, s, t) for r, t, s in self.pairs]
+        """``[(role, capture name, target name)]`` (for ``--show-map``; see ``map_table``)."""
+        return _map_rows(self.source_map, self.target_names)
+
+
+def _map_rows(smap, target_names) -> list[tuple[str, str, str]]:
+    return [(role, name, target_names[role]) for role, name in smap.table()
+            if role in target_names]
+
+
+def map_table(skeleton, target="adult", *, name_map=None, stature=None):
+    """What ``retarget`` would map, without retargeting: ``(capture RigMap, target label,
+    [(role, capture name, target name)])`` in the order of ``RigMap.table`` (for ``manikin
+    batch fit --show-map``). Raises ``ManikinError`` as ``retarget`` does for a rig that is not
+    humanoid."""
+    from .targets import target_rig
+
+    smap = source_map(skeleton, name_map)
+    trig = target_rig(target, stature=stature)
+    return smap, trig.label, _map_rows(smap, trig.names)
 
 
 def source_map(skeleton, name_map=None):
