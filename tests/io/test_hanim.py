@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from manikin import EndSite, Joint, Motion, Skeleton
+from manikin.errors import ParseError
 from manikin.io._x3d_parse import parse_file
 from manikin.io.hanim import load_hanim, quat_from_sfrotation, save_hanim
 from manikin.rotations import quat_from_axis_angle, quat_normalize
@@ -234,6 +235,79 @@ def test_limits_read_back(tmp_path):
         save_hanim(m, tmp_path / f"f{ext}")
         j = load_hanim(tmp_path / f"f{ext}").skeleton.joint("l_hip")
         assert tuple(j.lower) == (-1.0, -0.5, -0.2) and tuple(j.upper) == (2.0, 0.5, 0.7)
+
+
+@pytest.mark.parametrize("ext", [".x3d", ".x3dv", ".wrl"])
+def test_loa2_keeps_every_joint_kind_axes_limits_and_name(tmp_path, ext):
+    from manikin.models import humanoid
+
+    sk = humanoid(loa=2)
+    assert len(sk.names) >= 71 and {"hinge", "universal", "ball"} <= set(sk.kinds)
+    save_hanim(sk, tmp_path / f"adult{ext}")
+    back = load_hanim(tmp_path / f"adult{ext}").skeleton
+    assert back.names == sk.names
+    for j, name in enumerate(sk.names):
+        k = back.index(name)
+        assert back.kinds[k] == sk.kinds[j], name
+        n = int(sk.n_axes[j])
+        assert int(back.n_axes[k]) == n, name
+        np.testing.assert_allclose(back.axes[k, :n], sk.axes[j, :n], atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(back.lower[k, :n], sk.lower[j, :n], rtol=1e-9, err_msg=name)
+        np.testing.assert_allclose(back.upper[k, :n], sk.upper[j, :n], rtol=1e-9, err_msg=name)
+    # in the file: every limited joint has llimit/ulimit (zero ranges on its locked axes)
+    scene = parse_file(tmp_path / f"adult{ext}")
+    limited = [n for n in scene.walk() if n.type in ("HAnimJoint", "Joint")
+               and n.floats("llimit", ())]
+    assert len(limited) == sum(np.all(np.isfinite(sk.lower[j, :int(sk.n_axes[j])]))
+                               for j in range(len(sk.names)) if sk.kinds[j] != "free")
+    elbow = next(n for n in limited if n.string("name") == "l_elbow")
+    lo, hi = elbow.floats("llimit"), elbow.floats("ulimit")
+    assert lo[1:] == [0.0, 0.0] and hi[1:] == [0.0, 0.0] and lo[0] < 0
+
+
+def test_hinge_axis_by_limit_orientation_fixed_and_open_joints(tmp_path):
+    axis = np.array([0.3, 0.2, 0.9]) / np.linalg.norm([0.3, 0.2, 0.9])
+    sk = Skeleton((
+        Joint("root", None, (0.0, 1.0, 0.0), "free"),
+        Joint("tilted", "root", (0.0, 0.3, 0.0), "hinge", axes=tuple(axis), lower=(-0.4,),
+              upper=(1.1,)),
+        Joint("open", "tilted", (0.0, 0.3, 0.0), "hinge", axes="Z"),
+        Joint("wrist", "open", (0.0, 0.2, 0.0), "universal", axes="ZX", lower=(-0.1, -0.2),
+              upper=(0.3, 0.4)),
+        Joint("weld", "wrist", (0.0, 0.1, 0.0), "fixed"),
+    ), name="odd")
+    for ext in (".x3d", ".x3dv", ".wrl"):
+        save_hanim(sk, tmp_path / f"odd{ext}")
+        b = load_hanim(tmp_path / f"odd{ext}").skeleton
+        assert b.kinds == ("free", "hinge", "hinge", "universal", "fixed")
+        np.testing.assert_allclose(b.axes[1, 0], axis, atol=1e-9)
+        assert tuple(b.lower[1, :1]) == pytest.approx((-0.4,)) and b.upper[1, 0] == 1.1
+        np.testing.assert_allclose(b.axes[2, 0], [0, 0, 1]) and np.isinf(b.upper[2, 0])
+        np.testing.assert_allclose(b.axes[3, :2], [[0, 0, 1], [1, 0, 0]])
+        assert tuple(b.lower[3, :2]) == pytest.approx((-0.1, -0.2))
+
+
+def test_kinds_inferred_from_zero_ranges_without_manikin_info(tmp_path):
+    # an H-Anim file by another tool: no manikin_joint info; locked axes have zero ranges
+    (tmp_path / "h.x3d").write_text(
+        "<X3D profile='Immersive' version='4.0'><Scene>"
+        "<HAnimHumanoid name='h' version='2.0' info='\"authorName=someone\"'>"
+        "<HAnimJoint containerField='skeleton' DEF='r' name='humanoid_root' center='0 1 0'>"
+        "<HAnimJoint DEF='k' name='l_knee' center='0 0.5 0' llimit='0 0 0' ulimit='2.2 0 0'>"
+        "<HAnimJoint DEF='a' name='l_talocrural' center='0 0.1 0' llimit='-0.3 0 -0.4' "
+        "ulimit='0.8 0 0.5'>"
+        "<HAnimJoint DEF='t' name='l_metatarsophalangeal_2' center='0 0 0.1' llimit='-1 -1 -1' "
+        "ulimit='1 1 1'/>"
+        "</HAnimJoint></HAnimJoint></HAnimJoint></HAnimHumanoid></Scene></X3D>")
+    b = load_hanim(tmp_path / "h.x3d").skeleton
+    assert b.kinds == ("free", "hinge", "universal", "ball")
+    assert b.upper[1, 0] == 2.2 and tuple(b.lower[2, :2]) == (-0.3, -0.4)
+    np.testing.assert_allclose(b.axes[2, :2], [[1, 0, 0], [0, 0, 1]])
+    (tmp_path / "bad.x3dv").write_text(
+        "#X3D V4.0 utf8\nPROFILE Immersive\nHAnimHumanoid { info [ \"manikin_joint=hinge XY "
+        "j\" ] skeleton [ HAnimJoint { name \"j\" } ] }\n")
+    with pytest.raises(ParseError, match="manikin_joint=hinge XY"):
+        load_hanim(tmp_path / "bad.x3dv")
 
 
 def test_vrml97_declares_hanim11_protos(tmp_path):

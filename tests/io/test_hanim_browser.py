@@ -131,12 +131,15 @@ def test_joint_rotation_matches_clip(xite, tmp_path):
     assert not harness.same_rotation(*seen)
 
 
-def test_static_model_loads(xite, tmp_path):
+@pytest.mark.parametrize("ext", [".x3d", ".x3dv", ".wrl"])
+def test_static_model_loads(xite, tmp_path, ext):
+    """The LOA2 figure with every joint's limits (llimit / ulimit, zero ranges on locked axes)
+    and kinds (the humanoid's info strings) loads without a warning in every encoding."""
     from manikin.models import humanoid
 
     sk = humanoid(loa=2)
-    save_hanim(sk, tmp_path / "model.x3d")
-    assert xite.load(tmp_path / "model.x3d") == (None, [])
+    save_hanim(sk, tmp_path / f"model{ext}")
+    assert xite.load(tmp_path / f"model{ext}") == (None, [])
     got = xite.positions("hanim_Humanoid", None)["positions"]
     np.testing.assert_allclose([got[n] for n in sk.names], sk.rest_positions(), atol=1e-6)
 

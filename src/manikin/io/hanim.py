@@ -109,8 +109,8 @@ def load_hanim(path, *, fps: float | None = None, clip: str | None = None,
 
 
 class _J:
-    __slots__ = ("node", "name", "parent", "center", "rotation", "translation", "llimit",
-                 "ulimit")
+    __slots__ = ("node", "name", "file_name", "parent", "center", "rotation", "translation",
+                 "llimit", "ulimit", "limit_orientation")
 
 
 def _find_humanoid(scene: Scene, humanoid) -> Node:
@@ -149,6 +149,8 @@ def _read_joint(node: Node, parent: int) -> _J:
     lo = node.floats("llimit", ())
     hi = node.floats("ulimit", ())
     j.llimit = j.ulimit = None
+    j.file_name = j.name
+    j.limit_orientation = quat_from_sfrotation(node.vector("limitOrientation", 4, _IDENTITY_AA))
     if lo or hi:
         if len(lo) != 3 or len(hi) != 3:
             if any(lo) or any(hi):
@@ -164,6 +166,43 @@ def _read_joint(node: Node, parent: int) -> _J:
                                  f"{'XYZ'[k]}", "llimit")
             j.llimit, j.ulimit = lo, hi
     return j
+
+
+def _dof_of(j: _J, info, root: bool) -> tuple[str, dict]:
+    """A read joint's ``(kind, Joint keyword arguments)``: the kind and axis order that the
+    humanoid's ``info`` names (``JOINT_INFO``, as manikin writes them), else from its limits:
+    the axes with a zero ``llimit``..``ulimit`` range are locked (one left: a hinge, two: a
+    universal joint, in X, Y, Z order); else a ball (the root: free). A hinge's axis is turned
+    by ``limitOrientation``; limits are read about the joint's axes in its order."""
+    lo, hi = j.llimit, j.ulimit
+    if info is not None:
+        kind, axes = info
+    elif lo is not None:
+        axes = "".join(c for k, c in enumerate("XYZ") if not (lo[k] == 0.0 and hi[k] == 0.0))
+        kind = {1: "hinge", 2: "universal"}.get(len(axes), "ball")
+        axes = axes if len(axes) in (1, 2) else "XYZ"
+    else:
+        kind, axes = "ball", None
+    if root:
+        kind, axes = "free", (axes if axes and len(axes) == 3 else "XYZ")
+    if kind == "fixed":
+        return "fixed", {}
+    kw = {}
+    if axes is not None:
+        kw["axes"] = axes
+        if lo is not None:
+            kw["lower"] = tuple(lo["XYZ".index(c)] for c in axes)
+            kw["upper"] = tuple(hi["XYZ".index(c)] for c in axes)
+    turned = abs(abs(float(j.limit_orientation[0])) - 1.0) > 1e-12
+    if turned and kind == "hinge":
+        kw["axes"] = tuple(float(x) for x in _qapply(j.limit_orientation,
+                                                       np.array(_LETTER_AXES[axes])))
+    elif turned and lo is not None:
+        warnings.warn(ManikinWarning(f"{j.node.path}:{j.node.line}: joint {j.name!r}: a "
+                                     f"limitOrientation on a {kind} joint is not supported; its "
+                                     "limits are read about the joint's own X, Y, Z axes"),
+                      stacklevel=4)
+    return kind, kw
 
 
 def _collect(h: Node):
@@ -357,12 +396,11 @@ def motion_from_scene(scene: Scene, *, fps=None, clip=None, humanoid=None, names
 
     # skeleton
     sk_joints = []
+    kinds = _joint_kinds(h)
     for i, j in enumerate(joints):
-        kw = {}
-        if j.llimit is not None:
-            kw = {"axes": "XYZ", "lower": tuple(j.llimit), "upper": tuple(j.ulimit)}
+        kind, kw = _dof_of(j, kinds.get(j.file_name), root=j.parent < 0)
         sk_joints.append(Joint(j.name, None if j.parent < 0 else joints[j.parent].name,
-                               tuple(offsets[i]), "free" if j.parent < 0 else "ball", **kw))
+                               tuple(offsets[i]), kind, **kw))
     end_sites = []
     used = {j.name for j in joints}  # a site named like a joint gets a unique name
     for name, pi, t, _node in sites:
@@ -672,6 +710,92 @@ def _clip_animation(clip, sk, fps: float = 30.0):
     return static_rot, static_tr, anim, duration
 
 
+#: prefix of the humanoid ``info`` strings that name a joint's kind and axis order:
+#: ``"manikin_joint=hinge X l_elbow"`` (H-Anim's ``info`` holds ``tag=value`` strings)
+JOINT_INFO = "manikin_joint="
+_LETTER_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+
+
+class _Dof:
+    """How a joint's degrees of freedom are written: kind, axis letters (in the joint's order),
+    ``llimit`` / ``ulimit`` about X, Y, Z (zero ranges on the locked axes; ``None`` when a used
+    axis has an open limit) and a ``limitOrientation`` (axis-angle) or ``None``."""
+
+    __slots__ = ("kind", "axes", "llimit", "ulimit", "orientation")
+
+
+def _joint_dof(sk, i, w_rest) -> _Dof | None:
+    """The ``_Dof`` of joint ``i`` (world rest rotation ``w_rest``), or ``None`` when the file
+    cannot say it (a prismatic joint, or axes not along the file's X, Y, Z: only a hinge's
+    axis is carried then, by ``limitOrientation`` turning X onto it)."""
+    kind = sk.kinds[i]
+    n = int(sk.n_axes[i])
+    if kind not in ("hinge", "universal", "ball", "free", "fixed"):
+        return None
+    d = _Dof()
+    d.kind, d.orientation = kind, None
+    d.llimit = d.ulimit = None
+    if kind == "fixed" or n == 0:
+        d.kind, d.axes = "fixed", "-"
+        d.llimit = d.ulimit = [0.0, 0.0, 0.0]
+        return d
+    axes = _qapply(np.broadcast_to(w_rest, (n, 4)), sk.axes[i, :n])  # in the file's frame
+    letters = ""
+    for a in axes:
+        hit = [c for c, v in _LETTER_AXES.items() if np.allclose(a, v, atol=1e-9)]
+        letters += hit[0] if hit else "?"
+    lo, hi = sk.lower[i, :n], sk.upper[i, :n]
+    limited = bool(np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)))
+    if "?" in letters:
+        if kind != "hinge":
+            return None
+        x = np.array([1.0, 0.0, 0.0])
+        a = axes[0] / np.linalg.norm(axes[0])
+        c = float(np.clip(np.dot(x, a), -1.0, 1.0))
+        k = np.cross(x, a)
+        k = k / np.linalg.norm(k) if np.linalg.norm(k) > 1e-12 else np.array([0.0, 0.0, 1.0])
+        d.orientation = [*k, math.acos(c)]
+        letters = "X"
+    d.axes = letters
+    if limited:
+        d.llimit, d.ulimit = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        for k, c in enumerate(letters):
+            d.llimit["XYZ".index(c)] = float(lo[k])
+            d.ulimit["XYZ".index(c)] = float(hi[k])
+    return d
+
+
+def _joint_kinds(h: Node) -> dict:
+    """``{joint name: (kind, axis letters)}`` from the humanoid's ``info`` (``JOINT_INFO``)."""
+    out = {}
+    for text in _strings(h, "info"):
+        if not text.startswith(JOINT_INFO):
+            continue
+        parts = text[len(JOINT_INFO):].split(" ", 2)
+        if len(parts) != 3 or parts[0] not in ("hinge", "universal", "ball", "free", "fixed"):
+            raise h.error(f"info {text!r}: expected '{JOINT_INFO}<kind> <axes> <joint name>'",
+                          "info")
+        kind, axes, name = parts
+        if kind == "fixed":
+            axes = ""
+        elif not axes or any(c not in "XYZ" for c in axes) or len(set(axes)) != len(axes) or (
+                len(axes) != {"hinge": 1, "universal": 2}.get(kind, 3)):
+            raise h.error(f"info {text!r}: axes {axes!r} do not fit a {kind} joint", "info")
+        out[name] = (kind, axes)
+    return out
+
+
+def _strings(node: Node, name: str) -> list[str]:
+    """The strings of an MFString field (XML attribute text or ClassicVRML tokens)."""
+    value = node.fields.get(name)
+    if value is None:
+        return []
+    if isinstance(value, str):
+        return [re.sub(r"\\(.)", r"\1", m.group(1))
+                for m in re.finditer(r'"((?:[^"\\]|\\.)*)"', value)]
+    return [v for v in value if isinstance(v, str)]
+
+
 def _build_scene(sk, static_rot, static_tr, anim, duration, name: str, precision: int,
                  loop: bool, vrml97: bool):
     """The nodes to write: (top-level nodes, routes). ``anim``: ``(joint index, "rotation" |
@@ -715,6 +839,7 @@ def _build_scene(sk, static_rot, static_tr, anim, duration, name: str, precision
     for e, pi in enumerate(sk.end_site_parents):
         sites_of[int(pi)].append(e)
 
+    kinds: list[str] = []  # "manikin_joint=<kind> <axes> <name>" for the humanoid's info
     joint_nodes: list[_W] = []
     segment_nodes: list[_W] = []
     site_nodes: list[_W] = []
@@ -729,10 +854,13 @@ def _build_scene(sk, static_rot, static_tr, anim, duration, name: str, precision
             jn.add("rotation", "sf", f(r0))
         if np.any(static_tr[i]):
             jn.add("translation", "sf", f(static_tr[i]))
-        if sk.n_axes[i] == 3 and sk.kinds[i] in ("ball", "free") and np.all(
-                np.isfinite(sk.lower[i])) and np.all(np.isfinite(sk.upper[i])) and (
-                np.allclose(sk.axes[i], np.eye(3))):
-            jn.add("llimit", "mf", f(sk.lower[i])).add("ulimit", "mf", f(sk.upper[i]))
+        dof = _joint_dof(sk, i, w_rest[i])
+        if dof is not None:
+            kinds.append(f"{JOINT_INFO}{dof.kind} {dof.axes} {sk.names[i]}")
+            if dof.llimit is not None:
+                jn.add("llimit", "mf", f(dof.llimit)).add("ulimit", "mf", f(dof.ulimit))
+            if dof.orientation is not None:
+                jn.add("limitOrientation", "sf", f(dof.orientation))
         # the segment: a thin cylinder along each bone, a small ball at a leaf
         seg = _W("HAnimSegment", registry.new(sk.names[i], "hanim_seg_"))
         seg.add("name", "str", f"{sk.names[i]}_segment")
@@ -767,6 +895,8 @@ def _build_scene(sk, static_rot, static_tr, anim, duration, name: str, precision
 
     hum = _W("HAnimHumanoid", "hanim_Humanoid")
     hum.add("name", "str", name)
+    if kinds:
+        hum.add("info", "mfstr", kinds)
     if vrml97:
         hum.add("version", "str", "1.1")
         hum.add("humanoidBody", "nodes", [joint_nodes[0]])
