@@ -182,7 +182,16 @@ def test_capture_proportions_put_the_joints_on_the_capture():
     m = short("cmu_12_01_walk.bvh")
     r = retarget(m, "adult", proportions="capture", contacts=False)
     err = np.linalg.norm(r.positions - r.reference, axis=-1)
-    assert err.mean() <= 0.005
+    assert err.mean() <= 0.002
+    # the end sites (toe tips, head top) are on the capture's bones too, not the figure's
+    roles = [p[0] for p in r.pairs]
+    for role in ("l_toe_tip", "r_toe_tip", "head_top"):
+        assert err[:, roles.index(role)].mean() <= 0.005, role
+    # a rig without a head joint (PyMO: its Head is the neck base): the skull tip is placed
+    pymo = retarget(short("pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh", 60), "adult",
+                    proportions="capture", contacts=False)
+    e = np.linalg.norm(pymo.positions - pymo.reference, axis=-1)
+    assert e[:, [p[0] for p in pymo.pairs].index("head_top")].mean() <= 0.005
     assert r.ratio == pytest.approx(1.0, abs=1e-6)
     with pytest.raises(ManikinError, match="H-Anim figure"):
         retarget(m, manikin.load_urdf(H1, floating_base=True), proportions="capture")

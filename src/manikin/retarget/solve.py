@@ -807,6 +807,7 @@ def _personalised(trig, smap, rest_s):
         off = new_pos[j] if p < 0 else quat_apply(quat_conjugate(wr0[p]), new_pos[j] - new_pos[p])
         joints.append(replace(jt, offset=tuple(float(x) for x in off)))
     sites = []
+    moved = {}  # (joint, old site offset) -> (joint, new offset)
     by_name = {v: r for r, v in trig.names.items()}
     parent_role = {"head_top": "head", "l_toe_tip": "l_toe", "r_toe_tip": "r_toe",
                    "l_hand_tip": "l_wrist", "r_hand_tip": "r_wrist"}
@@ -815,17 +816,30 @@ def _personalised(trig, smap, rest_s):
         off = np.asarray(site.offset, float)
         role = by_name.get(site.name)
         pr = parent_role.get(role)
+        base = None  # (target joint, where the capture has it at rest)
         if role in roles_s and pr in roles_s and pr in trig.points:
-            pj = trig.points[pr][0]
-            v_s = rest_s[roles_s[role]] - rest_s[roles_s[pr]]
+            base = trig.points[pr][0], rest_s[roles_s[pr]]
+        elif role in roles_s and j in axial_rest:  # no head joint (PyMO): the skull's place
+            base = j, axial_rest[j]
+        if base is not None:
+            pj = base[0]
+            v_s = rest_s[roles_s[role]] - base[1]
             v_t = wp0[j] + quat_apply(wr0[j], off) - wp0[pj]
             if np.linalg.norm(v_t) > 1e-9 and np.linalg.norm(v_s) > 1e-9:
-                pos = new_pos[pj] + v_t / np.linalg.norm(v_t) * np.linalg.norm(v_s)
+                # the capture's own direction too: the toe hinge (one axis) and the frozen
+                # joints before a tip cannot turn the figure's rest direction onto it
+                pos = new_pos[pj] + R_inv @ v_s
                 off = quat_apply(quat_conjugate(wr0[j]), pos - new_pos[j])
         sites.append(replace(site, offset=tuple(float(x) for x in off)))
+        moved[(j, tuple(np.asarray(site.offset, float)))] = (j, off)
     new = Skeleton(tuple(joints), tuple(sites), tsk.name + "-capture",
                    {**tsk.metadata, "proportions": "capture"})
-    return replace(trig, skeleton=new)
+
+    def point(p):  # a role point on a moved end site moves with it
+        return moved.get((p[0], tuple(np.asarray(p[1], float))), p)
+
+    return replace(trig, skeleton=new, points={r: point(p) for r, p in trig.points.items()},
+                   axial_points=tuple(point(p) for p in trig.axial_points))
 
 
 def _is_ancestor(parents, a, b) -> bool:
