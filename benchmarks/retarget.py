@@ -70,6 +70,7 @@ def main(write: bool = True) -> str:
             continue
         _, b = measure(m, "adult", limits=True)
         _, d = measure(m, "adult", proportions="capture")
+        _, e = measure(m, "adult", proportions="capture", contacts=False)
         r, c = measure(m, h1)
         q = r.configuration
         lo = np.array([h1.lower[h1.index(n), 0] for n in _links(h1)])
@@ -84,10 +85,11 @@ def main(write: bool = True) -> str:
                      _fmt(b["sliding_cm"], 3),
                      _fmt(c["direction_mean_deg"]), _fmt(c["direction_p95_deg"]),
                      _fmt(c["sliding_cm"], 3), "yes" if inside else "NO",
-                     f"{1000 * d['joint_error_mean_m']:.1f}"])
+                     f"{1000 * d['joint_error_mean_m']:.1f}",
+                     f"{1000 * e['joint_error_mean_m']:.1f}"])
     head = ["clip", "frames", "adult mean°", "p95°", "slide cm", "height cm", "fps",
             "fit (limits) mean°", "p95°", "slide cm", "H1 mean°", "p95°", "slide cm",
-            "H1 in limits", "capture-proportions joint mm"]
+            "H1 in limits", "capture-proportions joint mm", "unpinned mm"]
     per_seg = {}
     for _, s in totals["adult"]:
         for k, v in s["per_segment_p95_deg"].items():
@@ -106,7 +108,9 @@ def main(write: bool = True) -> str:
         "capture's own (scaled); height: its height error in contact; fps: frames per CPU "
         "second, one thread, warm; capture-proportions joint mm: with `--proportions capture`, "
         "the mean "
-        "distance of the mapped joints from the capture's (feet pinned). The position fit this "
+        "distance of the mapped joints from the capture's, feet pinned (the default) and "
+        "unpinned (`--no-contacts`: the pins remove the capture's own foot drift in contact, "
+        "which this measure counts as error). The position fit this "
         "replaces (damped-least-squares IK on joint positions) was measured in issue 10 at "
         "3-5° mean and 13° p95 segment-direction error.\n\n" + machine_markdown() + "\n\n"
         + table(head, rows) + "\n\n"

@@ -2,8 +2,10 @@
 
 ``detect_contacts`` marks the frames where a foot point (ankle, then toe) of the capture is
 near its floor and slow. ``pin_limb`` holds the target's planted point still for each run of
-contact frames (its mean place, at the capture's scaled height above the floor, never below
-the target's own standing height), blending in and out over a few frames, and bends the limb
+contact frames (its mean place, moved only as the capture's own foot moves, scaled, at the
+capture's scaled height above the floor in each frame, never below the target's own standing
+height), fading the correction in and out over a few
+frames, and bends the limb
 to reach it: the knee (or elbow) angle from the triangle's law of cosines about its hinge
 axis, then the thigh turned onto the line to the goal, the joint chains above re-solved inside
 their limits and the foot (or hand) brought back to its wanted orientation.
@@ -133,9 +135,11 @@ def pin_limb(solver, trig, side, kind, pts, contact, which, wr, wp, root, rh_t, 
             Xq = _point_positions(wr, wp, point) + root
             hq = P[:, roles_s[role]] @ up - floor_s - rh_s[role]
             E = rh_t[role] + ratio * np.maximum(hq, 0.0)
+            S = ratio * P[:, roles_s[role]]
+            Sh = S - (S @ up)[:, None] * up  # the capture's own (scaled) foot drift
             for a, b in _runs(which == q):
-                Y = Xq[a:b].mean(axis=0)
-                Y = Y - (Y @ up) * up + E[a:b].mean() * up
+                Y = (Xq[a:b] - Sh[a:b]).mean(axis=0) + Sh[a:b]
+                Y = Y - (Y @ up)[:, None] * up + E[a:b, None] * up  # at the expected height
                 pin_at[a:b] = Y - Xq[a:b]
                 w[a:b] = 1.0
                 for r in range(1, ramp + 1):  # fade the run's first and last correction out
@@ -143,7 +147,7 @@ def pin_limb(solver, trig, side, kind, pts, contact, which, wr, wp, root, rh_t, 
                     for i, edge in ((a - r, a), (b - 1 + r, b - 1)):
                         if 0 <= i < T and which[i] == -1 and w[i] < f:
                             w[i] = f
-                            pin_at[i] = Y - Xq[edge]
+                            pin_at[i] = pin_at[edge]
         goal = X_end + w[:, None] * pin_at
         F = np.flatnonzero(w > 0)
     else:

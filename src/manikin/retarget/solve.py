@@ -411,11 +411,11 @@ def _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s
                    ratio, up, dt) -> tuple[np.ndarray, np.ndarray]:
     """Corrections of the root, ``(T,)`` vertical and ``(T, 3)`` horizontal, that bring the
     planted feet where ``contacts.pin_limb`` will pin them: at their expected height (the
-    capture's scaled height above its floor, on the target's standing height) and still over
-    each run of contact frames (the mean place). Interpolated between contacts and smoothed
-    over 0.1 s: the legs, not the IK, carry the body, so the IK is left with what two feet
-    disagree on (a near-straight leg turns a centimetre into degrees: to shorten by 1 cm a
-    knee bent 7° must bend to 19°)."""
+    capture's scaled height above its floor, on the target's standing height) and, over each
+    run of contact frames, moving only as the capture's own foot does (scaled). Interpolated
+    between contacts and smoothed over 0.1 s: the legs, not the IK, carry the body, so the IK
+    is left with what two feet disagree on (a near-straight leg turns a centimetre into
+    degrees: to shorten by 1 cm a knee bent 7° must bend to 19°)."""
     from .contacts import _runs
 
     T = root.shape[0]
@@ -432,9 +432,10 @@ def _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s
             E = rh_t[role] + ratio * np.maximum(hq, 0.0)
             total[mask] += (E - nat)[mask]
             count[mask] += 1
-            Xh = X - nat[:, None] * up
+            S = ratio * P[:, roles_s[role]]
+            D = X - nat[:, None] * up - (S - (S @ up)[:, None] * up)  # drift beyond the capture's
             for a0, b0 in _runs(mask):
-                htotal[a0:b0] += Xh[a0:b0].mean(axis=0) - Xh[a0:b0]
+                htotal[a0:b0] += D[a0:b0].mean(axis=0) - D[a0:b0]
     return _fill_smooth(total, count, dt), _fill_smooth(htotal, count, dt)
 
 
