@@ -214,8 +214,8 @@ def test_a_knee_bent_sideways_does_not_swing_the_foot():
     seg = summary(retarget(m, "adult", contacts=False))
     assert seg["per_segment_mean_deg"]["foot"] < 2.0
     assert seg["per_segment_p95_deg"]["foot"] < 5.0
-    # the sideways bend itself is what a hinge knee cannot follow: the shank keeps ~7°
-    assert seg["per_segment_p95_deg"]["shank"] < 8.0
+    # the 7° sideways bend itself a hinge knee cannot follow: thigh and shank share it
+    assert seg["per_segment_p95_deg"]["shank"] < 4.0 and seg["per_segment_p95_deg"]["thigh"] < 4.0
 
 
 def test_batch_fit_shows_the_map_once_per_rig(tmp_path, capsys):

@@ -659,6 +659,22 @@ def _plane_twist(skeleton, chains, driven, wanted) -> None:
             half = 0.5 * phi
             rot = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * tu], axis=-1)
             wanted[Bu] = quat_multiply(rot, wanted[Bu])
+            # what the hinge still cannot reach (a knee bent sideways): the whole limb turns by
+            # half of it, so that the upper and lower segments share the error
+            k_new = quat_apply(rot, k_w)
+            tl, cos_b = terms[0][0], float(np.dot(k_local, _unit(terms[0][1])))
+            across = _unit(tl - np.sum(tl * k_new, -1, keepdims=True) * k_new)
+            reach = cos_b * k_new + math.sqrt(max(0.0, 1.0 - cos_b * cos_b)) * across
+            share = quat_between(reach, tl)
+            angle = 2.0 * np.arctan2(np.linalg.norm(share[:, 1:], axis=-1), share[:, 0])
+            axis = _unit(share[:, 1:])
+            wanted[Bu] = quat_multiply(quat_exp_axis_rows(axis, 0.5 * angle), wanted[Bu])
+
+
+def quat_exp_axis_rows(axis, angle) -> np.ndarray:
+    """Rotations ``(T, 4)`` by ``angle (T,)`` about unit ``axis (T, 3)``."""
+    half = 0.5 * angle[:, None]
+    return np.concatenate([np.cos(half), np.sin(half) * axis], axis=-1)
 
 
 def _unit(v):
