@@ -41,6 +41,8 @@ UNIT_RANGES = (
 LIMB_SEGMENTS = (("clavicle", "shoulder"), ("shoulder", "elbow"), ("elbow", "wrist"),
                  ("wrist", "hand_tip"), ("hip", "knee"), ("knee", "ankle"), ("ankle", "toe"),
                  ("toe", "toe_tip"))
+#: metres (for a 0.85 m leg) of a planted foot's drift that the root motion takes up
+ROOT_DRIFT = 0.025
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 _ID = np.array([1.0, 0.0, 0.0, 0.0])
 
@@ -367,6 +369,10 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
     dz, dh = _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s,
                             floor_s, ratio, up_t, dt)
     dz = dz[:, None] * up_t
+    # the root takes up a stance foot's drift of a few centimetres (legs that copy the
+    # capture's directions); a larger one (legs held by joint limits) is the IK's
+    cap = ROOT_DRIFT * leg_t / 0.85
+    dh = dh * np.minimum(1.0, cap / np.maximum(np.linalg.norm(dh, axis=-1), 1e-300))[:, None]
     root, H_t = root + dz + (dh if contacts else 0.0), H_t + dz
     for side in "lr":
         c, which, pts = contact[side], planted[side], foot_pts[side]
