@@ -319,7 +319,7 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
             want = np.where(n > 1e-9, s.src / np.maximum(n, 1e-300), cur)
             base = quat_multiply(quat_between(cur, want), base)
         wanted[B] = base
-    _plane_twist(tsk, chains, driven, wanted)
+    _plane_twist(tsk, chains, driven, wanted, limits)
     L = np.broadcast_to(tsk.rest_rotations, (T, len(tsk.names), 4)).copy()
     solver = _Solver(tsk, chains, L, limits)
     solver.by_role = {s.role: B for B, s in driven.items()}
@@ -618,7 +618,7 @@ def _rest_between(skeleton, chain) -> np.ndarray:
     return q
 
 
-def _plane_twist(skeleton, chains, driven, wanted) -> None:
+def _plane_twist(skeleton, chains, driven, wanted, limits=False) -> None:
     """Turn each upper limb segment about its own axis so that the hinge of the joint below it
     (a knee, an elbow) lies across the plane of the captured limb: then the hinge alone can
     point the lower segment exactly.
@@ -660,11 +660,18 @@ def _plane_twist(skeleton, chains, driven, wanted) -> None:
                 terms.append((_unit(driven[Bf].src), quat_apply(q_f, chains[Bf].direction),
                               _roll_slack(skeleton, chains[Bf], k_local, q_f)))
             k_w = quat_apply(wanted[Bu], k_local)
+            if limits:  # held joints cannot take a large turn: the hinge plane only,
+                terms = terms[:1]  # blended out as the limb straightens
             phi = _best_turn(k_w, tu, [(t, float(np.dot(k_local, _unit(u))), slack)
                                        for t, u, slack in terms])
+            if limits:
+                bend = np.arccos(np.clip(np.sum(tu * terms[0][0], -1), -1.0, 1.0))
+                phi = phi * np.clip((bend - math.radians(3.0)) / math.radians(5.0), 0.0, 1.0)
             half = 0.5 * phi
             rot = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * tu], axis=-1)
             wanted[Bu] = quat_multiply(rot, wanted[Bu])
+            if limits:
+                continue
             # what the hinge still cannot reach (a knee bent sideways): the whole limb turns by
             # half of it, so that the upper and lower segments share the error
             k_new = quat_apply(rot, k_w)
@@ -721,12 +728,25 @@ def _best_turn(k_w, axis, terms) -> np.ndarray:
         return e + 1e-6 * phi ** 2
 
     T = k_w.shape[0]
+    rows = np.arange(T)
     grid = np.radians(np.arange(-180.0, 180.0, 2.0))
-    phi = grid[np.argmin(cost(np.broadcast_to(grid, (T, grid.size))), axis=1)]
+    c = cost(np.broadcast_to(grid, (T, grid.size)))
+    local = (c <= np.roll(c, 1, axis=1)) & (c <= np.roll(c, -1, axis=1))
+    order = np.argsort(np.where(local, c, np.inf), axis=1)[:, :2]  # the two best minima
     fine = np.radians(np.arange(-2.0, 2.0001, 0.05))
-    cand = phi[:, None] + fine[None, :]
-    phi = cand[np.arange(T), np.argmin(cost(cand), axis=1)]
-    return (phi + np.pi) % (2 * np.pi) - np.pi
+    best = []
+    for m in range(2):
+        cand = grid[order[:, m]][:, None] + fine[None, :]
+        cc = cost(cand)
+        k = np.argmin(cc, axis=1)
+        best.append((cand[rows, k], cc[rows, k]))
+    (p1, c1), (p2, c2) = best
+    p1 = (p1 + np.pi) % (2 * np.pi) - np.pi
+    p2 = (p2 + np.pi) % (2 * np.pi) - np.pi
+    # equal minima (the two exact solutions of a reachable limb): the smaller turn
+    tie = np.abs(c1 - c2) < 1e-5
+    return np.where(tie, np.where(np.abs(p1) <= np.abs(p2), p1, p2),
+                    np.where(c1 <= c2, p1, p2))
 
 
 class _Solver:
