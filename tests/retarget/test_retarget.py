@@ -182,7 +182,55 @@ def test_capture_proportions_put_the_joints_on_the_capture():
     m = short("cmu_12_01_walk.bvh")
     r = retarget(m, "adult", proportions="capture", contacts=False)
     err = np.linalg.norm(r.positions - r.reference, axis=-1)
-    assert err.mean() <= 0.005
+    assert err.mean() <= 0.002
+    # the end sites (toe tips, head top) are on the capture's bones too, not the figure's
+    roles = [p[0] for p in r.pairs]
+    for role in ("l_toe_tip", "r_toe_tip", "head_top"):
+        assert err[:, roles.index(role)].mean() <= 0.005, role
+    # a rig without a head joint (PyMO: its Head is the neck base): the skull tip is placed
+    pymo = retarget(short("pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh", 60), "adult",
+                    proportions="capture", contacts=False)
+    e = np.linalg.norm(pymo.positions - pymo.reference, axis=-1)
+    assert e[:, [p[0] for p in pymo.pairs].index("head_top")].mean() <= 0.005
     assert r.ratio == pytest.approx(1.0, abs=1e-6)
     with pytest.raises(ManikinError, match="H-Anim figure"):
         retarget(m, manikin.load_urdf(H1, floating_base=True), proportions="capture")
+
+
+def test_a_knee_bent_sideways_does_not_swing_the_foot():
+    # PyBVH test2's right knee bends 7° sideways (a ball knee in the capture, its foot forward):
+    # turning the H-Anim thigh so its hinge knee follows that plane swung the foot, which its
+    # universal ankle cannot yaw back, 50-125° sideways. The thigh's turn now weighs the foot.
+    m = manikin.load_bvh(DATA / "bvh" / "pybvh_bvh_test2_yxz.bvh")
+    P = m.positions(end_sites=True)
+    ix = {n: i for i, n in enumerate(m.skeleton.names)}
+    th = P[:, ix["RightKnee"]] - P[:, ix["RightHip"]]
+    sh = P[:, ix["RightAnkle"]] - P[:, ix["RightKnee"]]
+    ft = P[:, ix["RightToe"]] - P[:, ix["RightAnkle"]]
+    n = np.cross(th, sh)
+    out_of_plane = np.degrees(np.arcsin(np.abs(np.sum(n * ft, -1)) / np.linalg.norm(n, axis=-1)
+                                        / np.linalg.norm(ft, axis=-1)))
+    assert out_of_plane.min() > 60  # the capture really is like that
+    seg = summary(retarget(m, "adult", contacts=False))
+    assert seg["per_segment_mean_deg"]["foot"] < 2.0
+    assert seg["per_segment_p95_deg"]["foot"] < 5.0
+    # the 7° sideways bend itself a hinge knee cannot follow: thigh and shank share it
+    assert seg["per_segment_p95_deg"]["shank"] < 4.0 and seg["per_segment_p95_deg"]["thigh"] < 4.0
+
+
+def test_batch_fit_shows_the_map_once_per_rig(tmp_path, capsys):
+    rigify, smpl = DATA / "rigs" / "rigify_walk.bvh", DATA / "rigs" / "smpl_walk.bvh"
+    assert main(["batch", "fit", str(rigify), str(smpl), "--out", str(tmp_path / "fit"),
+                 "--workers", "0", "--show-map", "-q"]) == 0
+    out = capsys.readouterr().out
+    # the same table as `manikin retarget --show-map`, one per rig, naming its clips
+    assert out.count("capture: ") == 2 and "clips: rigify_walk" in out
+    line = next(x for x in out.splitlines() if "DEF-shin.L" in x)
+    assert line.split() == ["l_knee", "DEF-shin.L", "->", "l_knee"]
+    assert "left_foot" in out and (tmp_path / "fit" / "smpl_walk.fit.bvh").exists()
+    assert main(["retarget", str(rigify), str(tmp_path / "r.bvh"), "--show-map", "-q"]) == 0
+    single = capsys.readouterr().out.splitlines()
+    assert [x for x in single if "DEF-" in x] == [x for x in out.splitlines() if "DEF-" in x]
+    assert main(["batch", "positions", str(smpl), "--out", str(tmp_path / "p"),
+                 "--show-map"]) == 1
+    assert "fit job only" in capsys.readouterr().err

@@ -41,6 +41,8 @@ UNIT_RANGES = (
 LIMB_SEGMENTS = (("clavicle", "shoulder"), ("shoulder", "elbow"), ("elbow", "wrist"),
                  ("wrist", "hand_tip"), ("hip", "knee"), ("knee", "ankle"), ("ankle", "toe"),
                  ("toe", "toe_tip"))
+#: metres (for a 0.85 m leg) of a planted foot's drift that the root motion takes up
+ROOT_DRIFT = 0.025
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 _ID = np.array([1.0, 0.0, 0.0, 0.0])
 
@@ -100,8 +102,25 @@ class RetargetResult:
     up_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))
 
     def map_table(self) -> list[tuple[str, str, str]]:
-        """``[(role, capture name, target name)]`` (for ``--show-map``)."""
-        return [(r, s, t) for r, t, s in self.pairs]
+        """``[(role, capture name, target name)]`` (for ``--show-map``; see ``map_table``)."""
+        return _map_rows(self.source_map, self.target_names)
+
+
+def _map_rows(smap, target_names) -> list[tuple[str, str, str]]:
+    return [(role, name, target_names[role]) for role, name in smap.table()
+            if role in target_names]
+
+
+def map_table(skeleton, target="adult", *, name_map=None, stature=None):
+    """What ``retarget`` would map, without retargeting: ``(capture RigMap, target label,
+    [(role, capture name, target name)])`` in the order of ``RigMap.table`` (for ``manikin
+    batch fit --show-map``). Raises ``ManikinError`` as ``retarget`` does for a rig that is not
+    humanoid."""
+    from .targets import target_rig
+
+    smap = source_map(skeleton, name_map)
+    trig = target_rig(target, stature=stature)
+    return smap, trig.label, _map_rows(smap, trig.names)
 
 
 def source_map(skeleton, name_map=None):
@@ -300,7 +319,7 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
             want = np.where(n > 1e-9, s.src / np.maximum(n, 1e-300), cur)
             base = quat_multiply(quat_between(cur, want), base)
         wanted[B] = base
-    _plane_twist(tsk, chains, driven, wanted)
+    _plane_twist(tsk, chains, driven, wanted, limits)
     L = np.broadcast_to(tsk.rest_rotations, (T, len(tsk.names), 4)).copy()
     solver = _Solver(tsk, chains, L, limits)
     solver.by_role = {s.role: B for B, s in driven.items()}
@@ -347,9 +366,14 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
         c, which = detect_contacts(P[:, [roles_s[r] for r in pts]], [rh_s[r] for r in pts],
                                    floor_s, up_t, dt, leg_s)
         contact[side], planted[side], foot_pts[side] = c, which, pts
-    dz = _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s,
-                        floor_s, ratio, up_t, dt)[:, None] * up_t
-    root, H_t = root + dz, H_t + dz
+    dz, dh = _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s,
+                            floor_s, ratio, up_t, dt)
+    dz = dz[:, None] * up_t
+    # the root takes up a stance foot's drift of a few centimetres (legs that copy the
+    # capture's directions); a larger one (legs held by joint limits) is the IK's
+    cap = ROOT_DRIFT * leg_t / 0.85
+    dh = dh * np.minimum(1.0, cap / np.maximum(np.linalg.norm(dh, axis=-1), 1e-300))[:, None]
+    root, H_t = root + dz + (dh if contacts else 0.0), H_t + dz
     for side in "lr":
         c, which, pts = contact[side], planted[side], foot_pts[side]
         if contacts and c.any() and all(f"{side}_{r}" in trig.points for r in
@@ -390,34 +414,56 @@ def retarget(motion, target="adult", *, name_map=None, scale: float | None = Non
 
 
 def _ground_offset(trig, wr, wp, root, P, roles_s, planted, foot_pts, rh_t, rh_s, floor_s,
-                   ratio, up, dt) -> np.ndarray:
-    """Vertical correction ``(T,)`` of the root that puts the planted feet at their expected
-    height (the capture's scaled height above its floor, on the target's standing height),
-    interpolated between contacts and smoothed over 0.1 s: the legs, not the IK, carry the
-    body's height."""
+                   ratio, up, dt) -> tuple[np.ndarray, np.ndarray]:
+    """Corrections of the root, ``(T,)`` vertical and ``(T, 3)`` horizontal, that bring the
+    planted feet where ``contacts.pin_limb`` will pin them: at their expected height (the
+    capture's scaled height above its floor, on the target's standing height) and, over each
+    run of contact frames, moving only as the capture's own foot does (scaled). Interpolated
+    between contacts and smoothed over 0.1 s: the legs, not the IK, carry the body, so the IK
+    is left with what two feet disagree on (a near-straight leg turns a centimetre into
+    degrees: to shorten by 1 cm a knee bent 7° must bend to 19°)."""
+    from .contacts import _runs
+
     T = root.shape[0]
-    total = np.zeros(T)
-    count = np.zeros(T)
+    total, count = np.zeros(T), np.zeros(T)
+    htotal = np.zeros((T, 3))
     for side in "lr":
         for q, role in enumerate(foot_pts[side]):
             mask = planted[side] == q
             if not mask.any():
                 continue
-            nat = (_point_positions(wr, wp, trig.points[role]) + root) @ up
+            X = _point_positions(wr, wp, trig.points[role]) + root
+            nat = X @ up
             hq = P[:, roles_s[role]] @ up - floor_s - rh_s[role]
             E = rh_t[role] + ratio * np.maximum(hq, 0.0)
             total[mask] += (E - nat)[mask]
             count[mask] += 1
+            S = ratio * P[:, roles_s[role]]
+            D = X - nat[:, None] * up - (S - (S @ up)[:, None] * up)  # drift beyond the capture's
+            for a0, b0 in _runs(mask):
+                htotal[a0:b0] += D[a0:b0].mean(axis=0) - D[a0:b0]
+    return _fill_smooth(total, count, dt), _fill_smooth(htotal, count, dt)
+
+
+def _fill_smooth(total, count, dt) -> np.ndarray:
+    """``total / count`` where ``count > 0``, interpolated elsewhere, moving-averaged over
+    0.1 s (``(T,)`` or ``(T, 3)``)."""
+    T = count.shape[0]
     have = count > 0
     if not have.any():
-        return np.zeros(T)
+        return np.zeros_like(total)
     t = np.arange(T)
-    off = np.interp(t, t[have], total[have] / count[have])
+    mean = total[have] / (count[have] if total.ndim == 1 else count[have, None])
+    cols = [mean] if total.ndim == 1 else list(mean.T)
     n = max(1, int(round(0.1 / dt)))
-    if n > 1 and T > n:
-        kernel = np.ones(n) / n
-        off = np.convolve(np.pad(off, (n // 2, n - 1 - n // 2), mode="edge"), kernel, "valid")
-    return off
+    out = []
+    for col in cols:
+        off = np.interp(t, t[have], col)
+        if n > 1 and T > n:
+            off = np.convolve(np.pad(off, (n // 2, n - 1 - n // 2), mode="edge"),
+                              np.ones(n) / n, "valid")
+        out.append(off)
+    return out[0] if total.ndim == 1 else np.stack(out, axis=1)
 
 
 def _configuration(skeleton, rotations) -> np.ndarray:
@@ -564,13 +610,29 @@ def _chains(skeleton, driven: dict, frozen: set) -> dict:
     return out
 
 
-def _plane_twist(skeleton, chains, driven, wanted) -> None:
+def _rest_between(skeleton, chain) -> np.ndarray:
+    """Rest rotation ``(4,)`` of a chain's body ``B`` in the frame of its body ``A``."""
+    q = _ID
+    for x in chain.path:
+        q = quat_multiply(q, skeleton.rest_rotations[x])
+    return q
+
+
+def _plane_twist(skeleton, chains, driven, wanted, limits=False) -> None:
     """Turn each upper limb segment about its own axis so that the hinge of the joint below it
     (a knee, an elbow) lies across the plane of the captured limb: then the hinge alone can
-    point the lower segment exactly. Blended out as the limb straightens (plane undefined)."""
+    point the lower segment exactly.
+
+    Where the segment after the lower one cannot turn about the lower one's axis either (the
+    H-Anim foot on its universal ankle, which only pitches and rolls), that segment's direction
+    depends on the same turn: the turn then minimises both segments' errors together (a rig
+    whose knee bends a few degrees sideways, as PyBVH test2's right knee, would otherwise swing
+    the foot 70° sideways). As the limb straightens the plane vanishes and the next segment (or,
+    without one, the capture's own twist) decides.
+    """
     by_role = {s.role: B for B, s in driven.items()}
     for side in "lr":
-        for upper, lower in (("knee", "ankle"), ("elbow", "wrist")):
+        for upper, lower, after in (("knee", "ankle", "toe"), ("elbow", "wrist", "hand_tip")):
             Bu, Bl = by_role.get(f"{side}_{upper}"), by_role.get(f"{side}_{lower}")
             if Bu is None or Bl is None:
                 continue
@@ -588,30 +650,103 @@ def _plane_twist(skeleton, chains, driven, wanted) -> None:
             su, sl = driven[Bu].src, driven[Bl].src
             if su is None or sl is None:
                 continue
-            tu = su / np.maximum(np.linalg.norm(su, axis=-1, keepdims=True), 1e-300)
-            tl = sl / np.maximum(np.linalg.norm(sl, axis=-1, keepdims=True), 1e-300)
-            # the lower segment's rest direction in the hinge frame fixes the cone it sweeps
-            u_low = quat_apply(q, quat_apply(quat_conjugate(q), chains[Bl].direction))
+            tu = _unit(su)
+            terms = [(_unit(sl), quat_apply(_rest_between(skeleton, ch), ch.direction), 0.0)]
+            Bf = by_role.get(f"{side}_{after}")
+            if Bf is not None and driven[Bf].src is not None and chains[Bf].A == Bl and sum(
+                    int(skeleton.n_axes[x]) for x in chains[Bf].moving) < 3:
+                q_f = quat_multiply(_rest_between(skeleton, ch), _rest_between(skeleton,
+                                                                               chains[Bf]))
+                terms.append((_unit(driven[Bf].src), quat_apply(q_f, chains[Bf].direction),
+                              _roll_slack(skeleton, chains[Bf], k_local, q_f)))
             k_w = quat_apply(wanted[Bu], k_local)
-            cos_b = float(np.dot(k_local, u_low / np.linalg.norm(u_low)))
-            # solve (R_t(phi) k_w) . tl = cos_b for phi about the upper segment's axis tu
-            k_par = np.sum(k_w * tu, -1, keepdims=True) * tu
-            k_perp = k_w - k_par
-            A = np.sum(k_par * tl, -1)
-            Bc = np.sum(k_perp * tl, -1)
-            C = np.sum(np.cross(tu, k_perp) * tl, -1)
-            R = np.hypot(Bc, C)
-            x = np.clip((cos_b - A) / np.maximum(R, 1e-12), -1.0, 1.0)
-            base = np.arctan2(C, Bc)
-            d = np.arccos(x)
-            p1 = (base + d + np.pi) % (2 * np.pi) - np.pi
-            p2 = (base - d + np.pi) % (2 * np.pi) - np.pi
-            phi = np.where(np.abs(p1) < np.abs(p2), p1, p2)
-            bend = np.arccos(np.clip(np.sum(tu * tl, -1), -1.0, 1.0))
-            w = np.clip((bend - np.radians(3.0)) / np.radians(5.0), 0.0, 1.0)
-            half = 0.5 * w * phi
+            if limits:  # held joints cannot take a large turn: the hinge plane only,
+                terms = terms[:1]  # blended out as the limb straightens
+            phi = _best_turn(k_w, tu, [(t, float(np.dot(k_local, _unit(u))), slack)
+                                       for t, u, slack in terms])
+            if limits:
+                bend = np.arccos(np.clip(np.sum(tu * terms[0][0], -1), -1.0, 1.0))
+                phi = phi * np.clip((bend - math.radians(3.0)) / math.radians(5.0), 0.0, 1.0)
+            half = 0.5 * phi
             rot = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * tu], axis=-1)
             wanted[Bu] = quat_multiply(rot, wanted[Bu])
+            if limits:
+                continue
+            # what the hinge still cannot reach (a knee bent sideways): the whole limb turns by
+            # half of it, so that the upper and lower segments share the error
+            k_new = quat_apply(rot, k_w)
+            tl, cos_b = terms[0][0], float(np.dot(k_local, _unit(terms[0][1])))
+            across = _unit(tl - np.sum(tl * k_new, -1, keepdims=True) * k_new)
+            reach = cos_b * k_new + math.sqrt(max(0.0, 1.0 - cos_b * cos_b)) * across
+            share = quat_between(reach, tl)
+            angle = 2.0 * np.arctan2(np.linalg.norm(share[:, 1:], axis=-1), share[:, 0])
+            axis = _unit(share[:, 1:])
+            wanted[Bu] = quat_multiply(quat_exp_axis_rows(axis, 0.5 * angle), wanted[Bu])
+
+
+def quat_exp_axis_rows(axis, angle) -> np.ndarray:
+    """Rotations ``(T, 4)`` by ``angle (T,)`` about unit ``axis (T, 3)``."""
+    half = 0.5 * angle[:, None]
+    return np.concatenate([np.cos(half), np.sin(half) * axis], axis=-1)
+
+
+def _unit(v):
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+
+
+def _roll_slack(skeleton, chain, k_local, q) -> float:
+    """How far (radians) the chain's joint can tilt its segment out of the plane across the
+    hinge ``k_local`` (Bu's frame; ``q`` B's rest rotation in it): a universal ankle rolling
+    about an axis that is not the foot's own direction sweeps the foot sideways by up to the
+    angle between them."""
+    best = 0.0
+    u = _unit(quat_apply(q, chain.direction))
+    for x in chain.moving:
+        for a in skeleton.axes[x, :int(skeleton.n_axes[x])]:
+            a_w = _unit(quat_apply(q, a))  # rest rotations of H-Anim joints: near identity
+            if abs(float(np.dot(a_w, k_local))) < 0.5:
+                best = max(best, math.acos(min(1.0, abs(float(np.dot(a_w, u))))))
+    return best
+
+
+def _best_turn(k_w, axis, terms) -> np.ndarray:
+    """Angles ``(T,)`` about ``axis (T, 3)`` turning the hinge axis ``k_w (T, 3)`` so that every
+    segment ``(direction (T, 3), cos of its angle to the hinge, slack)`` of ``terms`` lies on
+    the cone the hinge lets it sweep, to within its slack (radians), in the least-squares sense
+    (the smallest turn among equals): a grid of 2° refined to 0.05°."""
+    k_par = np.sum(k_w * axis, -1, keepdims=True) * axis
+    k_perp = k_w - k_par
+    k_cross = np.cross(axis, k_perp)
+
+    def cost(phi):  # phi (T, m)
+        c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
+        k = k_par[:, None] + c * k_perp[:, None] + s * k_cross[:, None]
+        e = np.zeros(phi.shape)
+        for t, cos0, slack in terms:
+            a = np.arccos(np.clip(np.sum(k * t[:, None], -1), -1.0, 1.0))
+            e += np.maximum(np.abs(a - math.acos(min(max(cos0, -1.0), 1.0))) - slack, 0.0) ** 2
+        return e + 1e-6 * phi ** 2
+
+    T = k_w.shape[0]
+    rows = np.arange(T)
+    grid = np.radians(np.arange(-180.0, 180.0, 2.0))
+    c = cost(np.broadcast_to(grid, (T, grid.size)))
+    local = (c <= np.roll(c, 1, axis=1)) & (c <= np.roll(c, -1, axis=1))
+    order = np.argsort(np.where(local, c, np.inf), axis=1)[:, :2]  # the two best minima
+    fine = np.radians(np.arange(-2.0, 2.0001, 0.05))
+    best = []
+    for m in range(2):
+        cand = grid[order[:, m]][:, None] + fine[None, :]
+        cc = cost(cand)
+        k = np.argmin(cc, axis=1)
+        best.append((cand[rows, k], cc[rows, k]))
+    (p1, c1), (p2, c2) = best
+    p1 = (p1 + np.pi) % (2 * np.pi) - np.pi
+    p2 = (p2 + np.pi) % (2 * np.pi) - np.pi
+    # equal minima (the two exact solutions of a reachable limb): the smaller turn
+    tie = np.abs(c1 - c2) < 1e-5
+    return np.where(tie, np.where(np.abs(p1) <= np.abs(p2), p1, p2),
+                    np.where(c1 <= c2, p1, p2))
 
 
 class _Solver:
@@ -715,6 +850,7 @@ def _personalised(trig, smap, rest_s):
         off = new_pos[j] if p < 0 else quat_apply(quat_conjugate(wr0[p]), new_pos[j] - new_pos[p])
         joints.append(replace(jt, offset=tuple(float(x) for x in off)))
     sites = []
+    moved = {}  # (joint, old site offset) -> (joint, new offset)
     by_name = {v: r for r, v in trig.names.items()}
     parent_role = {"head_top": "head", "l_toe_tip": "l_toe", "r_toe_tip": "r_toe",
                    "l_hand_tip": "l_wrist", "r_hand_tip": "r_wrist"}
@@ -723,17 +859,30 @@ def _personalised(trig, smap, rest_s):
         off = np.asarray(site.offset, float)
         role = by_name.get(site.name)
         pr = parent_role.get(role)
+        base = None  # (target joint, where the capture has it at rest)
         if role in roles_s and pr in roles_s and pr in trig.points:
-            pj = trig.points[pr][0]
-            v_s = rest_s[roles_s[role]] - rest_s[roles_s[pr]]
+            base = trig.points[pr][0], rest_s[roles_s[pr]]
+        elif role in roles_s and j in axial_rest:  # no head joint (PyMO): the skull's place
+            base = j, axial_rest[j]
+        if base is not None:
+            pj = base[0]
+            v_s = rest_s[roles_s[role]] - base[1]
             v_t = wp0[j] + quat_apply(wr0[j], off) - wp0[pj]
             if np.linalg.norm(v_t) > 1e-9 and np.linalg.norm(v_s) > 1e-9:
-                pos = new_pos[pj] + v_t / np.linalg.norm(v_t) * np.linalg.norm(v_s)
+                # the capture's own direction too: the toe hinge (one axis) and the frozen
+                # joints before a tip cannot turn the figure's rest direction onto it
+                pos = new_pos[pj] + R_inv @ v_s
                 off = quat_apply(quat_conjugate(wr0[j]), pos - new_pos[j])
         sites.append(replace(site, offset=tuple(float(x) for x in off)))
+        moved[(j, tuple(np.asarray(site.offset, float)))] = (j, off)
     new = Skeleton(tuple(joints), tuple(sites), tsk.name + "-capture",
                    {**tsk.metadata, "proportions": "capture"})
-    return replace(trig, skeleton=new)
+
+    def point(p):  # a role point on a moved end site moves with it
+        return moved.get((p[0], tuple(np.asarray(p[1], float))), p)
+
+    return replace(trig, skeleton=new, points={r: point(p) for r, p in trig.points.items()},
+                   axial_points=tuple(point(p) for p in trig.axial_points))
 
 
 def _is_ancestor(parents, a, b) -> bool:
