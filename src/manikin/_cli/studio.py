@@ -1,5 +1,5 @@
 """``manikin studio [FILE ...] [--host H] [--port P] [--project DIR] [--token T | --no-token]
-[--allow-origin ORIGIN ...]``."""
+[--allow-origin ORIGIN ...] [--drive FILE.csv [--drive-figure ID]]``."""
 
 from __future__ import annotations
 
@@ -35,11 +35,17 @@ def add_parser(subparsers) -> None:
                         "studio's websocket, e.g. a reverse proxy's public address; repeatable")
     p.add_argument("--no-family", action="store_true",
                    help="start without the default adult, child and dog")
+    p.add_argument("--drive", metavar="FILE.csv",
+                   help="replay recorded tracker points (head, hands, ...; docs/studio.md, "
+                        "Live avatars) into a figure at their recorded rate, looping")
+    p.add_argument("--drive-figure", metavar="ID",
+                   help="the figure --drive moves (default: the first humanoid)")
     p.set_defaults(func=run)
 
 
 def build_studio(args: argparse.Namespace):
-    """The ``Studio`` (not started) and the notes to print, from parsed arguments."""
+    """The ``Studio`` (not started), the notes to print and what ``--drive`` replays (``None`` or
+    ``(recording, figure id)``), from parsed arguments."""
     from pathlib import Path
 
     from ..errors import ManikinError
@@ -72,7 +78,15 @@ def build_studio(args: argparse.Namespace):
             x += 1.2
     elif args.files:
         notes.append("the project already holds a scene: FILEs were not loaded again")
-    return studio, notes
+    drive = None
+    if args.drive is not None:
+        from ..studio.live import drive_target, load_tracker_csv
+
+        recording = load_tracker_csv(args.drive)
+        drive = (recording, drive_target(studio.state, recording, args.drive_figure))
+    elif args.drive_figure is not None:
+        raise ManikinError("--drive-figure: give the recording with --drive FILE.csv")
+    return studio, notes, drive
 
 
 def _terminate(signum, frame):
@@ -82,11 +96,16 @@ def _terminate(signum, frame):
 def run(args: argparse.Namespace) -> int:
     import signal
 
-    studio, notes = build_studio(args)
+    studio, notes, drive = build_studio(args)
     signal.signal(signal.SIGTERM, _terminate)
     for note in notes:
         print(f"manikin studio: {note}")
     studio.start()
+    if drive is not None:
+        recording, figure = drive
+        studio.replay(recording, figure)
+        print(f"manikin studio: replaying {recording.source} ({len(recording)} rows, "
+              f"{recording.period:.2f} s, looping) into {figure}", flush=True)
     urls = studio.urls
     print(f"manikin studio: {len(studio.state)} figures; open {urls[0]}", flush=True)
     for url in urls[1:]:

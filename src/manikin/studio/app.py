@@ -197,6 +197,10 @@ class Studio:
         self._play_thread: threading.Thread | None = None
         self._owner_labels: dict[str, object] = {}
         self.display = "body"  # how every figure is drawn (scene.DISPLAYS), shared by all
+        from .live import LiveDriver
+
+        self.live = LiveDriver(self.state)  # tracker messages -> poses (``live.py``)
+        self.replayers: list = []
 
     # ---- lifecycle ----------------------------------------------------------------------
     @property
@@ -258,6 +262,9 @@ class Studio:
         self.state.add_listener(self._on_state_change)
         for fig in self.state.figures():
             self._create_view(fig)
+        from .live import DRIVE_PATH, drive_socket
+
+        self.guard.routes[DRIVE_PATH] = drive_socket(self.live.start())
         server.on_client_connect(self._on_connect)
         server.on_client_disconnect(self._on_disconnect)
         self._render_thread = threading.Thread(target=self._render_loop, name="manikin-render",
@@ -276,6 +283,9 @@ class Studio:
     def stop(self) -> None:
         self._stopping.set()
         self._wake.set()
+        for replayer in self.replayers:
+            replayer.stop()
+        self.live.stop()
         if self.autosaver is not None:
             self.autosaver.stop()
         for t in (self._render_thread, self._play_thread):
@@ -299,6 +309,26 @@ class Studio:
         from .persistence import save_project
 
         return save_project(self.state, self.project)
+
+    # ---- live avatars (``live.py``) -------------------------------------------------------
+    def drive(self, figure: str, trackers: dict, time: float | None = None):
+        """Drive ``figure`` by tracker points ``{"head": {"p": [x, y, z], "q": [w, x, y, z]},
+        "lhand": ..., "rhand": ...}`` (metres from the figure's spot, +Y up; ``q`` optional;
+        optionally ``pelvis``, ``lfoot``, ``rfoot``); ``time``: the sender's seconds. Checked
+        now (``live.DriveError``), solved by the natural IK on the live thread, newest first:
+        returns at once. Thread-safe."""
+        return self.live.post(figure, trackers, time)
+
+    def replay(self, recording, figure: str):
+        """Replay a ``live.TrackerRecording`` (or a CSV file's path) into ``figure``, looping
+        at its recorded rate; returns the ``live.Replayer`` (``stop()`` ends it)."""
+        from .live import Replayer, TrackerRecording, load_tracker_csv
+
+        if not isinstance(recording, TrackerRecording):
+            recording = load_tracker_csv(recording)
+        replayer = Replayer(self.live, figure, recording).start()
+        self.replayers.append(replayer)
+        return replayer
 
     # ---- clients ------------------------------------------------------------------------
     def _on_connect(self, client) -> None:

@@ -14,7 +14,9 @@ by a ``RequestGuard``, so the one port the studio opens checks, before viser see
   ``Authorization: token ...`` header (scripts).
 
 A refused request gets ``403`` and never reaches viser. Incoming websocket messages are also
-capped (``MAX_MESSAGE``) instead of viser's 50 MB. Built only on ``websockets``, which viser
+capped (``MAX_MESSAGE``) instead of viser's 50 MB. A websocket to a path in
+``RequestGuard.routes`` (the live avatars' ``/drive``) is handed to the studio's own handler
+instead of viser's, after the same checks. Built only on ``websockets``, which viser
 already depends on.
 """
 
@@ -123,6 +125,9 @@ class RequestGuard:
         for o in self.allow_origins - {"*"}:
             self.names.add(urlsplit(o).hostname)
         self.port: int | None = None  # set once bound (names the cookie)
+        #: websocket paths served by the studio itself instead of viser (``/drive``), each
+        #: ``{path: async handler(connection)}``, reached only through the checks above
+        self.routes: dict = {}
         self.refused = 0  # requests turned away (for tests and the log)
         self.last_refusal = ""
         self._lock = threading.Lock()
@@ -223,6 +228,15 @@ class RequestGuard:
 
         return process_request
 
+    def route(self, inner):
+        """The websocket handler: a connection to a path in ``routes`` goes to its handler,
+        every other one to viser's ``inner``."""
+        async def handler(connection):
+            path = urlsplit(connection.request.path).path
+            await self.routes.get(path, inner)(connection)
+
+        return handler
+
 
 # ---- building viser's server with the guard -------------------------------------------------
 class _Delegate:
@@ -256,8 +270,8 @@ def _install_hook() -> None:
         if guard is None:  # a plain viser server built elsewhere in this process
             return real_serve(handler, host, port, *args, process_request=process_request,
                               max_size=max_size, **kw)
-        return real_serve(handler, host, port, *args, process_request=guard.wrap(process_request),
-                          max_size=MAX_MESSAGE, **kw)
+        return real_serve(guard.route(handler), host, port, *args,
+                          process_request=guard.wrap(process_request), max_size=MAX_MESSAGE, **kw)
 
     server_ns = _Delegate(real_server, serve=_serve)
     _infra.websockets = _Delegate(websockets, asyncio=_Delegate(websockets.asyncio,
