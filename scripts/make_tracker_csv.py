@@ -5,13 +5,13 @@ real capture, for ``manikin studio --drive``.
 
 CMU subject 12 trial 1 (a steady walk, 120 fps; ``tests/data/bvh/cmu_12_01_walk.bvh``, see its
 README) is fitted onto the studio's adult (the LOA2 humanoid of 1.75 m) by
-``manikin.batch.fit_motion``; every 2nd frame (60 Hz) after the first (frame 0 of the cgspeed
-conversion is a T-pose for calibration, not part of the walk) gives the world position and orientation
-of the six tracked joints (``manikin.studio.live.TRACKERS``: head = skull base, hands = wrists,
-pelvis = root, feet = ankles). The walk's forward travel is taken out (the straight line fitted
-to the pelvis' x and z over time is subtracted from every point's x and z: walking on the spot,
-as on a treadmill), so the avatar walks where it stands; heights and orientations are the
-capture's. Deterministic: the same capture gives the same file.
+``manikin.batch.fit_motion``; every 2nd frame (60 Hz) after the first (frame 0 of the
+cgspeed conversion is a T-pose for calibration, not part of the walk) gives the world position
+and orientation of the six tracked joints (``manikin.studio.live.TRACKERS``: head = skull
+base, hands = wrists, pelvis = root, feet = ankles). The walk's forward travel is taken out
+(the straight line fitted to the pelvis' x and z over time is subtracted from every point's x
+and z: walking on the spot, as on a treadmill), so the avatar walks where it stands; heights
+and orientations are the capture's. Deterministic for a given version of manikin.
 """
 
 from __future__ import annotations
