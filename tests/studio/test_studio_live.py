@@ -384,3 +384,20 @@ def test_cli_drive_picks_the_first_humanoid_or_the_named_figure(tmp_path):
     bad.write_text("t,head_x\n")
     with pytest.raises(ParseError, match="bad.csv:1:"):
         parse_cli("--drive", str(bad))
+
+
+def test_manikin_studio_drive_replays_into_the_adult():
+    import signal
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_studio_cli import start
+
+    proc, url, lines = start("--port", "0", "--drive", str(WALK))
+    try:
+        assert any(f"replaying {WALK} (262 rows, 4.37 s, looping) into adult" in ln
+                   for ln in lines), lines
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+    assert proc.returncode == 0

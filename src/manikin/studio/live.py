@@ -204,8 +204,10 @@ def tracker_targets(fig, positions: dict, orientations: dict) -> dict:
 
     inv = quat_conjugate(np.asarray(fig.display_rotation, dtype=np.float64))
     out = {}
-    for name, p in positions.items():
-        q = orientations.get(name)
+    for name in TRACKERS:  # one order whatever the sender's: the solver's chains are cached
+        if name not in positions:
+            continue
+        p, q = positions[name], orientations.get(name)
         out[TRACKERS[name]] = Target(
             position=quat_apply(inv, p) / fig.display_scale,
             orientation=None if q is None else quat_multiply(inv, q))
