@@ -100,7 +100,7 @@ class Viewer:
 
 def start_studio():
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-    proc = subprocess.Popen([sys.executable, "-m", "manikin", "studio", "--port", "0",
+    proc = subprocess.Popen([sys.executable, "-m", "manikin.cli", "studio", "--port", "0",
                              "--token", TOKEN], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, env=env)
     deadline = time.time() + 180

@@ -39,7 +39,16 @@ class Dof:
 
 
 def joint_dofs(skeleton: Skeleton, j: int) -> tuple[Dof, ...]:
-    """The rotational DOF of joint ``j`` in the order the angles compose."""
+    """The rotational DOF of joint ``j`` in the order the angles compose (made once per
+    skeleton: a whole-pose decomposition asks for every joint's at each live update)."""
+    cache = getattr(skeleton, "_manikin_studio_dofs", None)
+    if cache is None:
+        cache = tuple(_joint_dofs(skeleton, k) for k in range(len(skeleton.names)))
+        object.__setattr__(skeleton, "_manikin_studio_dofs", cache)
+    return cache[j]
+
+
+def _joint_dofs(skeleton: Skeleton, j: int) -> tuple[Dof, ...]:
     n = int(skeleton.n_axes[j])
     if skeleton.kinds[j] in ("fixed", "prismatic"):
         return ()
@@ -135,8 +144,13 @@ def all_angles(skeleton: Skeleton, rotations, previous=None) -> np.ndarray:
 
 
 def _signature(skeleton: Skeleton, j: int) -> tuple:
-    return tuple(d.label for d in joint_dofs(skeleton, j)) + tuple(
-        tuple(d.axis) for d in joint_dofs(skeleton, j)[:1])
+    sigs = getattr(skeleton, "_manikin_studio_signatures", None)
+    if sigs is None:
+        sigs = tuple(tuple(d.label for d in joint_dofs(skeleton, k)) + tuple(
+            tuple(d.axis) for d in joint_dofs(skeleton, k)[:1])
+            for k in range(len(skeleton.names)))
+        object.__setattr__(skeleton, "_manikin_studio_signatures", sigs)
+    return sigs[j]
 
 
 def angles_from_rotations(skeleton: Skeleton, joints, rotations, previous) -> np.ndarray:
