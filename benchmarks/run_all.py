@@ -12,7 +12,8 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
 
-AREAS = ("rotations", "fk", "mujoco_fk", "ik", "sparse_ik", "studio", "batch", "retarget")
+AREAS = ("rotations", "fk", "mujoco_fk", "ik", "sparse_ik", "studio", "studio_live", "batch",
+         "retarget")
 
 
 def main() -> int:
