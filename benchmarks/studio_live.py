@@ -180,6 +180,38 @@ def run(port: int, n_viewers: int, protocol: str, n_messages: int, fig, rec) -> 
             "p95": float(lat[int(0.95 * (len(lat) - 1))]) if len(lat) else float("nan")}
 
 
+def server_side(st, rec, protocol: str, n_messages: int) -> dict:
+    """The server's share, in this process without a network: ``LiveDriver`` fed at 60 Hz;
+    per solve, arrival -> pose stored and the solver's own time (``LiveStatus``)."""
+    import numpy as np
+
+    from manikin.studio.live import LiveDriver
+
+    driver = LiveDriver(st).start()
+    seen = []
+    solve = driver.solve
+
+    def recorded(frame):
+        result = solve(frame)
+        seen.append(driver.status(frame.figure))
+        return result
+
+    driver.solve = recorded
+    names = PROTOCOLS[protocol]
+    try:
+        t0 = time.perf_counter()
+        for k in range(n_messages):
+            i = (30 + k) % len(rec)
+            time.sleep(max(0.0, t0 + k / 60 - time.perf_counter()))
+            driver.post("adult", message(rec, i, names)["trackers"], float(k))
+        time.sleep(1.0)
+    finally:
+        driver.stop()
+    seen = seen[5:]
+    return {"stored": float(np.median([s.latency for s in seen])),
+            "solve": float(np.median([s.solve for s in seen])), "solved": len(seen) + 5}
+
+
 def message(rec, i: int, names) -> dict:
     tr = {}
     for n in names:
@@ -199,6 +231,7 @@ def main(write: bool = False, quick: bool = False) -> str:
     fig = st.figure("adult")
     rec = load_tracker_csv(WALK)
     n = 120 if quick else 300
+    server = {p: server_side(st, rec, p, n) for p in PROTOCOLS}
     proc, port = start_studio()
     results = []
     try:
@@ -232,6 +265,15 @@ def main(write: bool = False, quick: bool = False) -> str:
         "",
         table(["trackers", "viewers", "messages sent", "shown", "updates per viewer",
                "latencies", "median ms", "95th pct ms"], rows),
+        "",
+        "The server's share, measured in-process without a network (`LiveDriver` fed the same",
+        "stream at 60 Hz): median arrival to pose stored (the solve, the DOF angles for the",
+        "panels, the pose committed) and the solver's own time, per solve:",
+        "",
+        table(["trackers", "solves of the messages", "arrival to pose stored ms",
+               "`solve_ik` ms"],
+              [[p, f"{r['solved']} of {n}", f"{r['stored'] * 1e3:.1f}",
+                f"{r['solve'] * 1e3:.1f}"] for p, r in server.items()]),
         "",
         "Machine:",
         "",
