@@ -388,15 +388,20 @@ def drive_socket(driver: LiveDriver):
     ``{"error": "..."}`` and changes nothing; the connection stays open."""
 
     async def handler(connection) -> None:
-        async for raw in connection:
-            try:
-                if not isinstance(raw, str):
-                    exc = DriveError("message: send JSON as a text message, not binary")
-                    driver.reject(exc)
-                    raise exc
-                driver.post_json(raw)
-            except DriveError as exc:
-                await connection.send(json.dumps({"error": str(exc)}))
+        from websockets.exceptions import ConnectionClosed
+
+        try:
+            async for raw in connection:
+                try:
+                    if not isinstance(raw, str):
+                        exc = DriveError("message: send JSON as a text message, not binary")
+                        driver.reject(exc)
+                        raise exc
+                    driver.post_json(raw)
+                except DriveError as exc:
+                    await connection.send(json.dumps({"error": str(exc)}))
+        except ConnectionClosed:  # the sender went away, cleanly or not
+            pass
 
     return handler
 
