@@ -188,6 +188,10 @@ class Studio:
         self.sessions: dict[int, object] = {}
         self.uploads: dict[int, object] = {}
         self.views: dict[str, object] = {}
+        from .live import LiveDriver
+
+        self.live = LiveDriver(self.state)  # tracker messages -> poses (``live.py``)
+        self.replayers: list = []
         self.push_count = 0  # render passes pushed to the browsers (for tests/benchmarks)
         self._dirty: set[str] = set()
         self._dirty_lock = threading.Lock()
@@ -197,10 +201,6 @@ class Studio:
         self._play_thread: threading.Thread | None = None
         self._owner_labels: dict[str, object] = {}
         self.display = "body"  # how every figure is drawn (scene.DISPLAYS), shared by all
-        from .live import LiveDriver
-
-        self.live = LiveDriver(self.state)  # tracker messages -> poses (``live.py``)
-        self.replayers: list = []
 
     # ---- lifecycle ----------------------------------------------------------------------
     @property
