@@ -262,9 +262,6 @@ class Studio:
         self.state.add_listener(self._on_state_change)
         for fig in self.state.figures():
             self._create_view(fig)
-        from .live import DRIVE_PATH, drive_socket
-
-        self.guard.routes[DRIVE_PATH] = drive_socket(self.live.start())
         server.on_client_connect(self._on_connect)
         server.on_client_disconnect(self._on_disconnect)
         self._render_thread = threading.Thread(target=self._render_loop, name="manikin-render",
@@ -273,6 +270,9 @@ class Studio:
         self._play_thread = threading.Thread(target=self._play_loop, name="manikin-play",
                                              daemon=True)
         self._play_thread.start()
+        from .live import DRIVE_PATH, drive_socket
+
+        self.guard.routes[DRIVE_PATH] = drive_socket(self.live.start())
         if self.project is not None:
             from .persistence import Autosaver
 
