@@ -203,6 +203,10 @@ class Studio:
         self.sessions: dict[int, object] = {}
         self.uploads: dict[int, object] = {}
         self.views: dict[str, object] = {}
+        from .live import LiveDriver
+
+        self.live = LiveDriver(self.state)  # tracker messages -> poses (``live.py``)
+        self.replayers: list = []
         self.push_count = 0  # render passes pushed to the browsers (for tests/benchmarks)
         self._dirty: set[str] = set()
         self._dirty_lock = threading.Lock()
@@ -285,6 +289,9 @@ class Studio:
         self._play_thread = threading.Thread(target=self._play_loop, name="manikin-play",
                                              daemon=True)
         self._play_thread.start()
+        from .live import DRIVE_PATH, drive_socket
+
+        self.guard.routes[DRIVE_PATH] = drive_socket(self.live.start())
         if self.project is not None:
             from .persistence import Autosaver
 
@@ -295,6 +302,9 @@ class Studio:
     def stop(self) -> None:
         self._stopping.set()
         self._wake.set()
+        for replayer in self.replayers:
+            replayer.stop()
+        self.live.stop()
         if self.autosaver is not None:
             self.autosaver.stop()
         for t in (self._render_thread, self._play_thread):
@@ -318,6 +328,26 @@ class Studio:
         from .persistence import save_project
 
         return save_project(self.state, self.project)
+
+    # ---- live avatars (``live.py``) -------------------------------------------------------
+    def drive(self, figure: str, trackers: dict, time: float | None = None):
+        """Drive ``figure`` by tracker points ``{"head": {"p": [x, y, z], "q": [w, x, y, z]},
+        "lhand": ..., "rhand": ...}`` (metres from the figure's spot, +Y up; ``q`` optional;
+        optionally ``pelvis``, ``lfoot``, ``rfoot``); ``time``: the sender's seconds. Checked
+        now (``live.DriveError``), solved by the natural IK on the live thread, newest first:
+        returns at once. Thread-safe."""
+        return self.live.post(figure, trackers, time)
+
+    def replay(self, recording, figure: str):
+        """Replay a ``live.TrackerRecording`` (or a CSV file's path) into ``figure``, looping
+        at its recorded rate; returns the ``live.Replayer`` (``stop()`` ends it)."""
+        from .live import Replayer, TrackerRecording, load_tracker_csv
+
+        if not isinstance(recording, TrackerRecording):
+            recording = load_tracker_csv(recording)
+        replayer = Replayer(self.live, figure, recording).start()
+        self.replayers.append(replayer)
+        return replayer
 
     # ---- clients ------------------------------------------------------------------------
     def _on_connect(self, client) -> None:
