@@ -7,6 +7,7 @@ output, so an input is reproduced from ``(seed, index)``.
 
 from __future__ import annotations
 
+import copy
 import gzip
 import json
 import random
@@ -96,7 +97,8 @@ def _typed(doc, rng: random.Random):
         if op == 1 and isinstance(v, (int, float)) and not isinstance(v, bool):
             node[path[-1]] = rng.choice([v + 1, v - 1, -v, v * 1000, v + 0.5, 2**32 + v])
             continue
-        node[path[-1]] = rng.choice(JSON_VALUES)
+        # a copy: the same list or dict placed twice could later be put inside itself
+        node[path[-1]] = copy.deepcopy(rng.choice(JSON_VALUES))
     return doc
 
 
