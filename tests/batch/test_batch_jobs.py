@@ -124,11 +124,15 @@ def test_fit_units_stature_limits_and_directions():
         # the limbs point along the capture's
         assert np.median(r.directions["upper arm"]) < 1.0
     assert "l_knee" in cmu.targets and cmu.sources[cmu.targets.index("l_knee")] == "LeftLeg"
-    # the fitted root follows the capture's hips, the stride scaled by the leg ratio
+    # the fitted root follows the capture's hips, the stride scaled by the leg ratio, give or
+    # take the stance feet's drift that the root takes up (at most ROOT_DRIFT per 0.85 m leg)
+    from manikin.retarget.solve import ROOT_DRIFT
+
     hips = short_motion("cmu_12_01_walk").root_positions * cmu.scale
     travel = np.linalg.norm(cmu.motion.root_positions[-1] - cmu.motion.root_positions[0])
     expect = np.linalg.norm(hips[-1, [0, 2]] - hips[0, [0, 2]]) * cmu.retarget.ratio
-    assert travel == pytest.approx(expect, rel=0.2, abs=0.01)
+    leg = 0.85 * cmu.stature / 1.75
+    assert travel == pytest.approx(expect, rel=0.2, abs=0.01 + ROOT_DRIFT * leg / 0.85)
     # without limits the directions are closer still
     free = fit_motion(short_motion("cmu_12_01_walk"), limits=False)
     assert np.mean(free.directions["shank"]) <= np.mean(cmu.directions["shank"]) + 1e-9

@@ -137,6 +137,7 @@ def test_ik_drag_and_the_3d_menu(browser, studio):
                 not session.ik.last.converged
 
         # the 3D menu: a ring of ellipsoids around the figure; the active mode is opaque
+        tab(page, "View")
         press(page, "Open 3D menu")
         wait_for(lambda: session.menu.is_open and session.menu.meshes, what="the 3D menu")
         time.sleep(1.0)

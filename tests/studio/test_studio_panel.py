@@ -230,7 +230,7 @@ def test_a_drag_on_a_bone_or_body_part_turns_its_joint(studio, sessions):
             event = SimpleNamespace(client=s.client, client_id=s.client.client_id,
                                     instance_index=index, phase=phase,
                                     start_position=tuple(grab), end_position=tuple(end))
-            asyncio.run(callback(event))
+            asyncio.run_coroutine_threadsafe(callback(event), studio.server._event_loop).result(20)
         after = studio.state.figure("adult").pose.rotations[elbow]
         assert abs(float(np.dot(before, after))) < 1.0 - 1e-6, mesh.name
         assert s.state.undo_label(s.client.client_id) == "turn l_elbow of Adult"

@@ -107,6 +107,7 @@ def test_timeline_chart_keys_onion_skins_and_playback(browser, studio):  # noqa:
         session.select("adult", shoulder)
         framed_camera(session.client)
         session.frame_selected()
+        page.get_by_role("tab", name="Animate").click(force=True, timeout=120000)
         wait_for(lambda: (c := chart(page, session)) and "Z (°)" in c["labels"],
                  timeout=60, what="the chart in the page")
         c = chart(page, session)

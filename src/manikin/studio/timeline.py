@@ -485,7 +485,10 @@ class TimelinePanel:
             return
         curve_sig = sig[:6] + ((fig.clip.n_frames,) if fig.clip is not None else ())
         if self._curves is None or self._curves[0] != curve_sig:
-            clip = self.state.keyed_clip(fig.id)
+            try:
+                clip = self.state.keyed_clip(fig.id)
+            except StudioError:  # removed meanwhile (by another user, an undo): the next
+                return           # refresh shows what is there
             times, degrees = joint_curves(fig, joint, clip)
             self._curves = (curve_sig, times, degrees, dof_labels(fig.skeleton, joint))
         _, times, degrees, labels = self._curves
