@@ -49,9 +49,6 @@ def test_raising_a_hand_moves_the_arm_not_the_body(adult, move_root):
     assert _trunk_tilt(sk, _world(sk, d.pose)[0]) > 20.0
 
 
-@pytest.mark.xfail(strict=True, reason="known gap (docs/ik.md): where the hand passes the "
-                   "edge of its reach the body jumps 5-15 cm per drag frame (the exact reach "
-                   "folds there; dls and the Jacobian transpose jump as far)")
 def test_dragging_beyond_reach_leans_smoothly(adult):
     sk = adult
     rest = sk.rest_pose()
@@ -84,6 +81,24 @@ def test_dragging_beyond_reach_leans_smoothly(adult):
     # the hand gets as close as the stretched arm and the leaning trunk allow
     assert r.position_errors[0] < 0.40 - 0.02
     assert within_limits(sk, pose.rotations).all()
+
+
+def test_soft_reach_gives_up_a_few_mm_near_full_extension_and_says_so(adult):
+    sk = adult
+    rest = sk.rest_pose()
+    _, WP = _world(sk, rest)
+    arm = (np.linalg.norm(sk.offsets[sk.index("r_elbow")])
+           + np.linalg.norm(sk.offsets[sk.index(HAND)]))
+    goal = {HAND: Target(position=WP[sk.index("r_shoulder")] + [0.0, 0.0, arm - 0.01])}
+    soft = manikin.solve_ik(sk, rest, goal)  # default soft_reach 0.06: 3.5 cm on this arm
+    assert not soft.converged  # honest: the target is reachable, the soft aim stops short
+    assert 1e-3 < soft.position_errors[0] < 0.015
+    exact = manikin.solve_ik(sk, rest, goal, soft_reach=0.0)
+    assert exact.converged and exact.position_errors[0] < 1e-4
+    with pytest.raises(ManikinError, match="soft_reach"):
+        manikin.solve_ik(sk, rest, goal, method="dls", soft_reach=0.06)
+    with pytest.raises(ManikinError, match="soft_reach"):
+        manikin.solve_ik(sk, rest, goal, soft_reach=-1.0)
 
 
 def test_a_knee_pole_turns_the_knee_where_it_points(adult):

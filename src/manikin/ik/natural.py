@@ -14,6 +14,9 @@
 - with ``move_root`` the pelvis moves and turns, and the feet, when they have no target of
   their own, are pinned where they stand (position and orientation, weight ``pin_weight``), so
   dragging the upper body does not lift them;
+- with a fixed root, a limb target near or past full extension is aimed at short of it (soft
+  IK, ``soft_targets``, ``soft_reach``), so a drag across the edge of the reach leans the body
+  smoothly instead of snapping to the one stretched pose;
 - joint limits hold at every iteration; poles (``Target.pole``) add a task for the knee or
   elbow, as for ``"dls"``.
 
@@ -67,6 +70,11 @@ TORSO = "vt1"
 _DEFAULT_MOBILITY = 0.5
 PRIOR_WEIGHT = 0.0  # the default posture reference: the start pose
 POSTURES = {"start": 0.0, "prior": 1.0}
+#: default softness of a limb's reach near full extension, a share of its length (soft IK)
+SOFT_REACH = 0.06
+#: solves per call when a target is softened: each re-softens from where the last one left the
+#: limb's root, so the trunk leans a share more toward a target past reach
+SOFT_ROUNDS = 3
 
 
 def prior_weight(posture) -> float:
@@ -152,7 +160,8 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
           max_iterations: int | None, step: float | None, base, frozen, max_chain_length,
           move_root, pin_feet: bool | None = None, pin_weight: float = 10.0,
           posture_gain: float = 0.1, prior_weight: float = PRIOR_WEIGHT,
-          upright: float | None = None, balance: bool = False) -> IKResult:
+          upright: float | None = None, balance: bool = False,
+          soft_reach: float = SOFT_REACH) -> IKResult:
     """The natural solve (arguments checked by ``solve_ik``; see the module docstring).
 
     pin_feet: hold feet without a target where they are (default: when the root moves).
@@ -162,6 +171,10 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
     of the way to upright per iteration for the root's tilt (default: 0.1 when the root moves
     and has no orientation target, else 0). balance: with ``move_root=True`` on a humanoid,
     keep the centre of mass over the support polygon of the feet (``ik/balance.py``).
+    soft_reach: softness of a two-bone limb's reach, a share of its length (0: off; see
+    ``soft_targets``), with a fixed root only (a moving root reaches farther: its targets are
+    aimed at exactly): the solve aims at the softened point, errors and ``converged`` are
+    reported against the real target.
     """
     if balance and move_root is True and applies(skeleton):
         from .balance import balanced
@@ -172,10 +185,20 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
                          max_iterations=max_iterations, step=step, base=base, frozen=frozen,
                          max_chain_length=max_chain_length, move_root=move_root,
                          pin_feet=pin_feet, pin_weight=pin_weight, posture_gain=posture_gain,
-                         prior_weight=prior_weight, upright=upright)
+                         prior_weight=prior_weight, upright=upright, soft_reach=soft_reach)
 
         return balanced(again, skeleton, pose, targets, again(pose, targets), tolerance,
                         orientation_tolerance)
+    if soft_reach > 0.0 and move_root is False and applies(skeleton):
+        def plain(p, t):
+            return solve(skeleton, p, t, tolerance=tolerance,
+                         orientation_tolerance=orientation_tolerance,
+                         max_iterations=max_iterations, step=step, base=base, frozen=frozen,
+                         max_chain_length=max_chain_length, move_root=move_root,
+                         pin_feet=pin_feet, pin_weight=pin_weight, posture_gain=posture_gain,
+                         prior_weight=prior_weight, upright=upright, soft_reach=0.0)
+
+        return _softly(plain, skeleton, pose, targets, soft_reach, tolerance)
     names = list(targets)
     tlist = [as_target(n, targets[n]) for n in names]
     user = len(names)
@@ -236,6 +259,69 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
         positions=positions, position_errors=pos_err, orientation_errors=ori_err,
         at_limit=tuple(skeleton.names[j] for j in np.flatnonzero(at_limit)),
         method="natural")
+
+
+def _softly(plain, skeleton, pose, targets, softness, tolerance) -> IKResult:
+    """``plain(pose, targets)`` aimed at the softened targets (``soft_targets``), re-softened
+    from the limb roots of each result (the trunk leans a share per round) up to
+    ``SOFT_ROUNDS`` times; errors and ``converged`` against the real targets."""
+    import dataclasses
+
+    names = list(targets)
+    real = [as_target(n, targets[n]) for n in names]
+    p = pose
+    res = None
+    for _ in range(SOFT_ROUNDS):
+        Q = np.asarray(p.rotations, float)
+        Q = Q / np.linalg.norm(Q, axis=1, keepdims=True)
+        off = skeleton.offsets if p.translations is None else np.asarray(p.translations, float)
+        aims = soft_targets(skeleton, Q, np.asarray(p.root_position, float), off, names, real,
+                            softness)
+        if res is None and all(a is t for a, t in zip(aims, real, strict=True)):
+            return plain(pose, targets)
+        res = plain(p, dict(zip(names, aims, strict=True)))
+        p = res.pose
+    err = res.position_errors.copy()
+    for i, t in enumerate(real):
+        if t.position is not None:
+            err[i] = np.linalg.norm(res.positions[i] - t.position)
+    conv = res.converged and bool(np.all(err <= tolerance))
+    return dataclasses.replace(res, position_errors=err, converged=conv)
+
+
+def soft_targets(skeleton, Q, root, off, names, tlist, softness):
+    """``tlist`` with the positions of two-bone limb targets near or past full extension
+    pulled in (soft IK): with reach ``L`` (upper + lower bone) and ``s = softness * L``, a
+    target at distance ``d > L - s`` from the limb's root joint is aimed at along the same
+    direction at ``L - s * exp(-(d - (L - s)) / s)`` (continuous in value and slope, below
+    ``L`` always), so that the limb straightens only asymptotically as a drag crosses the
+    edge of its reach instead of snapping to the one stretched pose."""
+    import dataclasses
+
+    from ..kinematics import forward_kinematics
+
+    out = list(tlist)
+    WP = None
+    for i, (n, t) in enumerate(zip(names, tlist, strict=True)):
+        if n not in LIMBS or t.position is None or n not in skeleton.names:
+            continue
+        e = skeleton.index(n)
+        m = int(skeleton.parents[e])
+        u = int(skeleton.parents[m])
+        if u < 0 or skeleton.kinds[m] != "hinge":
+            continue
+        if WP is None:
+            WP = forward_kinematics(skeleton, Q, root, None if off is skeleton.offsets
+                                    else off)[1]
+        reach = float(np.linalg.norm(off[m]) + np.linalg.norm(off[e]))
+        s = softness * reach
+        v = np.asarray(t.position, float) - WP[u]
+        d = float(np.linalg.norm(v))
+        if d <= reach - s or s <= 0.0:
+            continue
+        soft = reach - s * np.exp(-(d - (reach - s)) / s)
+        out[i] = dataclasses.replace(t, position=WP[u] + v * (soft / d))
+    return out
 
 
 _NO_LIMBS = (np.zeros((0, 3), np.int64), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))

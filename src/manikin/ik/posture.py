@@ -147,6 +147,7 @@ def settle_motion(motion, held, *, tolerance: float = 1e-3, max_iterations: int 
         pose = Pose(rot[t], roots[t], None if tr is None else tr[t])
         goal = {n: Target(position=P[t, k]) for k, n in enumerate(names)}
         r = solve_ik(sk, pose, goal, method="natural", posture="prior", tolerance=tolerance,
-                     max_iterations=max_iterations, nudges=0)
+                     max_iterations=max_iterations, nudges=0,
+                     soft_reach=0.0)  # a capture's joints are reached exactly, not softly
         rot[t] = r.pose.rotations
     return replace(motion, rotations=rot)

@@ -139,7 +139,8 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
              step: float | None = None, sensitivity: float | None = None, restarts: int = 0,
              nudges: int | None = None, seed=0, base: str | None = None, frozen=(),
              max_chain_length: int | None = None, move_root=False,
-             pin_feet: bool | None = None, posture=None, balance: bool = False) -> IKResult:
+             pin_feet: bool | None = None, posture=None, balance: bool = False,
+             soft_reach: float | None = None) -> IKResult:
     """Pose ``skeleton`` so that its effectors reach ``targets``, starting from ``pose``.
 
     targets: ``{name: Target(position=..., orientation=..., weight=...)}``; a name is a joint or
@@ -174,6 +175,11 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
         points) or a number in [0, 1] between them.
     balance: ``"natural"`` with ``move_root=True`` only: keep the centre of mass (Dempster's
         segment masses) over the support polygon of the feet (``ik/balance.py``).
+    soft_reach: ``"natural"`` with a fixed root only: softness of an arm's or leg's reach near
+        full extension, a share of its length (default ``natural.SOFT_REACH``, 0.06; 0: off).
+        A target within that share of full extension is aimed at short of it (soft IK), so a
+        drag across the edge of the reach leans the body smoothly instead of snapping; such a
+        target is then missed by up to a few mm and reported ``converged=False``.
 
     Every joint the solver moves stays inside its limits at every iteration. The input pose is
     never changed. An unreachable target gives the closest pose the solver reaches toward it,
@@ -189,6 +195,16 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
                               max_iterations, step, sensitivity, restarts, nudges, seed, base,
                               frozen, max_chain_length, move_root, None, pin_feet, posture,
                               balance=True)
+    if soft_reach is not None:
+        if method != "natural":
+            raise ManikinError(f"soft_reach: needs method 'natural', got method {method!r}")
+        sr = float(soft_reach) if isinstance(soft_reach, (int, float)) else math.nan
+        if not 0.0 <= sr < 1.0:
+            raise ManikinError(f"soft_reach: expected a share in [0, 1), got {soft_reach!r}")
+        return _solve_checked(skeleton, pose, targets, method, tolerance, orientation_tolerance,
+                              max_iterations, step, sensitivity, restarts, nudges, seed, base,
+                              frozen, max_chain_length, move_root, None, pin_feet, posture,
+                              balance=balance, soft_reach=sr)
     # fast path: the same skeleton, effectors and options as an earlier call (a drag, a
     # benchmark, a fitting loop): everything but the pose and the target values was checked
     # and packed then (``_Prepared``)
@@ -216,7 +232,7 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
 def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_tolerance,
                    max_iterations, step, sensitivity, restarts, nudges, seed, base, frozen,
                    max_chain_length, move_root, key, pin_feet=None, posture=None,
-                   balance=False):
+                   balance=False, soft_reach=None):
     """``solve_ik`` with every argument checked; with a ``key``, prepares the fast path."""
     mod = _MODULES.get(method) if isinstance(method, str) else None
     if mod is None:
@@ -266,7 +282,8 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
                         orientation_tolerance=otol, max_iterations=max_it, step=stp * sens,
                         base=base, frozen=frozen, max_chain_length=max_chain_length,
                         move_root=move_root, pin_feet=pin_feet,
-                        prior_weight=mod.prior_weight(posture), balance=balance)
+                        prior_weight=mod.prior_weight(posture), balance=balance,
+                        soft_reach=mod.SOFT_REACH if soft_reach is None else soft_reach)
         if not res.converged and (restarts or nudges) and move_root is False:
             # short of the targets (out of reach, or a saddle): dls continues from here
             more = _solve_checked(skeleton, res.pose, targets, "dls", tol, otol, None, None,
