@@ -276,7 +276,7 @@ def _softly(plain, skeleton, pose, targets, softness, tolerance) -> IKResult:
         Q = Q / np.linalg.norm(Q, axis=1, keepdims=True)
         off = skeleton.offsets if p.translations is None else np.asarray(p.translations, float)
         aims = soft_targets(skeleton, Q, np.asarray(p.root_position, float), off, names, real,
-                            softness)
+                            softness, tolerance)
         if res is None and all(a is t for a, t in zip(aims, real, strict=True)):
             return plain(pose, targets)
         res = plain(p, dict(zip(names, aims, strict=True)))
@@ -289,13 +289,14 @@ def _softly(plain, skeleton, pose, targets, softness, tolerance) -> IKResult:
     return dataclasses.replace(res, position_errors=err, converged=conv)
 
 
-def soft_targets(skeleton, Q, root, off, names, tlist, softness):
+def soft_targets(skeleton, Q, root, off, names, tlist, softness, tolerance=0.0):
     """``tlist`` with the positions of two-bone limb targets near or past full extension
     pulled in (soft IK): with reach ``L`` (upper + lower bone) and ``s = softness * L``, a
     target at distance ``d > L - s`` from the limb's root joint is aimed at along the same
     direction at ``L - s * exp(-(d - (L - s)) / s)`` (continuous in value and slope, below
     ``L`` always), so that the limb straightens only asymptotically as a drag crosses the
-    edge of its reach instead of snapping to the one stretched pose."""
+    edge of its reach instead of snapping to the one stretched pose. A target the pose already
+    meets (within ``tolerance``) is kept: grabbing a straight limb does not move it."""
     import dataclasses
 
     from ..kinematics import forward_kinematics
@@ -317,7 +318,7 @@ def soft_targets(skeleton, Q, root, off, names, tlist, softness):
         s = softness * reach
         v = np.asarray(t.position, float) - WP[u]
         d = float(np.linalg.norm(v))
-        if d <= reach - s or s <= 0.0:
+        if d <= reach - s or s <= 0.0 or np.linalg.norm(WP[e] - t.position) <= tolerance:
             continue
         soft = reach - s * np.exp(-(d - (reach - s)) / s)
         out[i] = dataclasses.replace(t, position=WP[u] + v * (soft / d))
