@@ -176,28 +176,20 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
     aimed at exactly): the solve aims at the softened point, errors and ``converged`` are
     reported against the real target.
     """
+    def plain(p, t):  # the same solve, without balance and soft reach
+        return solve(skeleton, p, t, tolerance=tolerance,
+                     orientation_tolerance=orientation_tolerance,
+                     max_iterations=max_iterations, step=step, base=base, frozen=frozen,
+                     max_chain_length=max_chain_length, move_root=move_root,
+                     pin_feet=pin_feet, pin_weight=pin_weight, posture_gain=posture_gain,
+                     prior_weight=prior_weight, upright=upright, soft_reach=0.0)
+
     if balance and move_root is True and applies(skeleton):
         from .balance import balanced
 
-        def again(p, t):
-            return solve(skeleton, p, t, tolerance=tolerance,
-                         orientation_tolerance=orientation_tolerance,
-                         max_iterations=max_iterations, step=step, base=base, frozen=frozen,
-                         max_chain_length=max_chain_length, move_root=move_root,
-                         pin_feet=pin_feet, pin_weight=pin_weight, posture_gain=posture_gain,
-                         prior_weight=prior_weight, upright=upright, soft_reach=soft_reach)
-
-        return balanced(again, skeleton, pose, targets, again(pose, targets), tolerance,
+        return balanced(plain, skeleton, pose, targets, plain(pose, targets), tolerance,
                         orientation_tolerance)
     if soft_reach > 0.0 and move_root is False and applies(skeleton):
-        def plain(p, t):
-            return solve(skeleton, p, t, tolerance=tolerance,
-                         orientation_tolerance=orientation_tolerance,
-                         max_iterations=max_iterations, step=step, base=base, frozen=frozen,
-                         max_chain_length=max_chain_length, move_root=move_root,
-                         pin_feet=pin_feet, pin_weight=pin_weight, posture_gain=posture_gain,
-                         prior_weight=prior_weight, upright=upright, soft_reach=0.0)
-
         return _softly(plain, skeleton, pose, targets, soft_reach, tolerance)
     names = list(targets)
     tlist = [as_target(n, targets[n]) for n in names]
