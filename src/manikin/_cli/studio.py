@@ -101,19 +101,19 @@ def run(args: argparse.Namespace) -> int:
     for note in notes:
         print(f"manikin studio: {note}")
     studio.start()
-    if drive is not None:
-        recording, figure = drive
-        studio.replay(recording, figure)
-        print(f"manikin studio: replaying {recording.source} ({len(recording)} rows, "
-              f"{recording.period:.2f} s, looping) into {figure}", flush=True)
-    urls = studio.urls
-    print(f"manikin studio: {len(studio.state)} figures; open {urls[0]}", flush=True)
-    for url in urls[1:]:
-        print(f"manikin studio: from other machines: {url}", flush=True)
-    if studio.token is not None:
-        print(f"manikin studio: access token {studio.token} (browsers without it are refused)",
-              flush=True)
-    try:
+    try:  # a SIGTERM while the lines below print is a clean stop too
+        if drive is not None:
+            recording, figure = drive
+            studio.replay(recording, figure)
+            print(f"manikin studio: replaying {recording.source} ({len(recording)} rows, "
+                  f"{recording.period:.2f} s, looping) into {figure}", flush=True)
+        urls = studio.urls
+        print(f"manikin studio: {len(studio.state)} figures; open {urls[0]}", flush=True)
+        for url in urls[1:]:
+            print(f"manikin studio: from other machines: {url}", flush=True)
+        if studio.token is not None:
+            print(f"manikin studio: access token {studio.token} (browsers without it are refused)",
+                  flush=True)
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:
