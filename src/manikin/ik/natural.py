@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ManikinError
-from ..skeleton import Pose
+from ..skeleton import Pose, cached
 from . import _natural_kernels
 from .chain import get_chain
 from .result import IKResult
@@ -127,11 +127,7 @@ class _Model:
 
 
 def _model(skeleton) -> _Model:
-    m = getattr(skeleton, "_manikin_natural_model", None)
-    if m is None:
-        m = _Model(skeleton)
-        object.__setattr__(skeleton, "_manikin_natural_model", m)
-    return m
+    return cached(skeleton, "ik.natural.model", lambda: _Model(skeleton))
 
 
 def dof_weights(skeleton, chain, posture: bool = True) -> tuple[np.ndarray, np.ndarray]:

@@ -11,7 +11,6 @@ gizmo, pushes pose changes to every browser from one render thread (coalesced, a
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from pathlib import Path
@@ -19,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ManikinError
-from ..io.formats import STUDIO_FORMATS
+from ..io.formats import STUDIO_FORMATS, Z_UP_TO_Y_UP
 from .camera import FOV, frame_points, keep_above_ground, scene_points
 from .gate import (
     RequestGuard,
@@ -32,7 +31,6 @@ from .gate import (
 from .state import StudioState
 
 #: quaternion standing a +Z-up figure (URDF) up in manikin's +Y-up world: -90° about X
-Z_UP_TO_Y_UP = (math.cos(-math.pi / 4), math.sin(-math.pi / 4), 0.0, 0.0)
 
 
 class StudioConfigError(ManikinError):

@@ -21,8 +21,9 @@ from ..rotations.quaternion import (
     quat_inverse,
     quat_multiply,
     quat_normalize,
+    rotvec_from_quat,
 )
-from ..skeleton import Skeleton
+from ..skeleton import Skeleton, cached
 
 _LETTERS = {(1.0, 0.0, 0.0): "X", (0.0, 1.0, 0.0): "Y", (0.0, 0.0, 1.0): "Z"}
 
@@ -41,11 +42,8 @@ class Dof:
 def joint_dofs(skeleton: Skeleton, j: int) -> tuple[Dof, ...]:
     """The rotational DOF of joint ``j`` in the order the angles compose (made once per
     skeleton: a whole-pose decomposition asks for every joint's at each live update)."""
-    cache = getattr(skeleton, "_manikin_studio_dofs", None)
-    if cache is None:
-        cache = tuple(_joint_dofs(skeleton, k) for k in range(len(skeleton.names)))
-        object.__setattr__(skeleton, "_manikin_studio_dofs", cache)
-    return cache[j]
+    return cached(skeleton, "studio.posing.dofs",
+                  lambda: tuple(_joint_dofs(skeleton, k) for k in range(len(skeleton.names))))[j]
 
 
 def _joint_dofs(skeleton: Skeleton, j: int) -> tuple[Dof, ...]:
@@ -139,11 +137,7 @@ def angles_from_rotation(skeleton: Skeleton, j: int, rotation, previous=None) ->
 def _turn_between(a, b) -> np.ndarray:
     """Rotation vector ``(3,)`` (radians) of ``inverse(a) * b``: the turn from ``a`` to ``b``
     in ``a``'s frame, the short way."""
-    d = quat_multiply(quat_inverse(a), b)
-    if d[0] < 0:
-        d = -d
-    s = float(np.linalg.norm(d[1:]))
-    return d[1:] * (2.0 * math.atan2(s, float(d[0])) / s) if s > 1e-12 else 2.0 * d[1:]
+    return rotvec_from_quat(quat_multiply(quat_inverse(a), b))
 
 
 def _local_angles(skeleton: Skeleton, j: int, rotation, start, iterations: int = 12,
@@ -203,13 +197,10 @@ def all_angles(skeleton: Skeleton, rotations, previous=None) -> np.ndarray:
 
 
 def _signature(skeleton: Skeleton, j: int) -> tuple:
-    sigs = getattr(skeleton, "_manikin_studio_signatures", None)
-    if sigs is None:
-        sigs = tuple(tuple(d.label for d in joint_dofs(skeleton, k)) + tuple(
-            tuple(d.axis) for d in joint_dofs(skeleton, k)[:1])
-            for k in range(len(skeleton.names)))
-        object.__setattr__(skeleton, "_manikin_studio_signatures", sigs)
-    return sigs[j]
+    return cached(skeleton, "studio.posing.signatures", lambda: tuple(
+        tuple(d.label for d in joint_dofs(skeleton, k))
+        + tuple(tuple(d.axis) for d in joint_dofs(skeleton, k)[:1])
+        for k in range(len(skeleton.names))))[j]
 
 
 def angles_from_rotations(skeleton: Skeleton, joints, rotations, previous) -> np.ndarray:
