@@ -6,8 +6,10 @@ from __future__ import annotations
 TABS_HELP = (
     ("Pose", "the mode, the selected joint's sliders (type a value and press Enter), reset, "
              "and in *IK drag* mode the solver, precision, chain base and pins"),
-    ("Animate", "the timeline: time, *Set key*, *Delete key*, interpolation, length, play and "
-                "loop; a loaded clip's frame and *Play*"),
+    ("Animate", "the timeline: time, the chart of the selected joint's angles over time, "
+                "*Play* / *Pause* of the selected figure, *Set key*, a *Key* picked, moved "
+                "(*Key time*, *Move key*) or deleted, interpolation, length, loop, *Onion "
+                "skins*, *Play all* / *Pause all*; a loaded clip's frame"),
     ("Figures", "the pose library (save, apply, mirror) and avatar claims"),
     ("Files", "export the selected figure, import a file, retarget a capture onto a figure, "
               "save the project"),
