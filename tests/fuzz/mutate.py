@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import gzip
+import itertools
 import json
 import random
 import re
@@ -55,9 +56,10 @@ def _lines(data: bytes, rng: random.Random) -> bytes:
 
 
 def _number(data: bytes, rng: random.Random) -> bytes:
-    spans = [m.span() for m in _NUMBER.finditer(data, rng.randrange(max(1, len(data))))][:200]
+    start = rng.randrange(max(1, len(data)))
+    spans = [m.span() for m in itertools.islice(_NUMBER.finditer(data, start), 200)]
     if not spans:
-        spans = [m.span() for m in _NUMBER.finditer(data)][:200]
+        spans = [m.span() for m in itertools.islice(_NUMBER.finditer(data), 200)]
     if not spans:
         return data
     for _ in range(rng.randint(1, 3)):
@@ -69,20 +71,28 @@ def _number(data: bytes, rng: random.Random) -> bytes:
     return data
 
 
-def _json_paths(node, path=()):
-    yield path
-    if isinstance(node, dict):
-        for k, v in node.items():
-            yield from _json_paths(v, path + (k,))
-    elif isinstance(node, list):
-        for k, v in enumerate(node[:64]):
-            yield from _json_paths(v, path + (k,))
+def _json_paths(doc) -> list[tuple]:
+    """Every path into ``doc`` but the root, depth first (lists: their first 64 items)."""
+    paths = []
+    stack = [((), doc)]
+    while stack:
+        path, node = stack.pop()
+        if path:
+            paths.append(path)
+        if isinstance(node, dict):
+            items = list(node.items())
+        elif isinstance(node, list):
+            items = list(enumerate(node[:64]))
+        else:
+            continue
+        stack.extend((path + (k,), v) for k, v in reversed(items))
+    return paths
 
 
 def _typed(doc, rng: random.Random):
     """The JSON document with one to three values replaced by values of other types."""
     for _ in range(rng.randint(1, 3)):
-        paths = [p for p in _json_paths(doc) if p]
+        paths = _json_paths(doc)
         if not paths:
             break
         path = rng.choice(paths)
