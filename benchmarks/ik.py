@@ -398,7 +398,8 @@ def run_whole_body(frames: int, method: str = "dls") -> Row | None:
 TARGETS_TEXT = """Targets (issue 3): position only at 1e-4 m, `dls` median ≤ 20 µs, p95 ≤ 200 µs,
 success ≥ 99.5 %; `vector`, `jacobian_transpose`, `ccd` ≥ 95 % success; full pose (1e-5 m,
 1e-4 rad) with `dls` ≥ 99.5 % success and median ≤ 100 µs; whole body (5 effectors, warm start)
-median ≤ 1 ms."""
+median ≤ 1 ms. Issue 12: `dls` median CPU time ≤ 0.12× pinocchio's DLS in the same run, and
+≤ 4 µs per call for a target already reached."""
 
 
 class _Rows(list):
@@ -462,6 +463,15 @@ def target_checks(rows: list[Row]) -> list[list]:
         add("full pose dls success ≥ 99.5 %", r, f"{100 * np.mean(r.ok):.1f} %",
             np.mean(r.ok) >= 0.995)
         add("full pose dls median ≤ 100 µs", r, f"{np.median(t):.1f} µs", np.median(t) <= 100)
+    for mode in ("position", "pose"):
+        for r in find("manikin dls", mode):
+            pin = [p for p in find("pinocchio DLS", mode) if p.chain == r.chain]
+            if pin:
+                k = np.median(r.cpu) / np.median(pin[0].cpu)
+                add(f"dls ({mode}) CPU median ≤ 0.12× pinocchio DLS", r, f"{k:.3f}×", k <= 0.12)
+    for r in find("manikin dls, target already reached", "position"):
+        c = np.median(r.cpu) * 1e6
+        add("already reached: CPU median ≤ 4 µs", r, f"{c:.1f} µs", c <= 4)
     for r in find("manikin dls", "5 effectors"):
         t = np.array(r.times) * 1e6
         add("whole body median ≤ 1 ms", r, f"{np.median(t):.1f} µs", np.median(t) <= 1000)

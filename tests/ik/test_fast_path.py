@@ -50,7 +50,7 @@ def same(a, b):
 @pytest.mark.parametrize("orientation", [False, True])
 def test_repeat_calls_equal_the_checked_path(arm, orientation):
     sk, start, goals = arm
-    solve_module._PREPARED.clear()
+    sk._cache.pop("ik.solve.prepared", None)
     kw = {"restarts": 3, "tolerance": 1e-4}
     results = []
     for p, q in goals:
@@ -62,7 +62,7 @@ def test_repeat_calls_equal_the_checked_path(arm, orientation):
             sk, start, {TIP: t}, "dls", 1e-4, None, None, None, None, 3, None, 0, None, (), None,
             False, None)
         same(fast, checked)
-    assert solve_module._PREPARED, "the fast path was never prepared"
+    assert sk._cache.get("ik.solve.prepared"), "the fast path was never prepared"
     assert sum(r.converged for r in results) >= len(results) - 1
     # no two results share arrays
     a, b = results[0], results[1]

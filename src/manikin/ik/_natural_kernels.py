@@ -1,7 +1,7 @@
 """Compiled loop of the natural whole-body solve (``ik/natural.py``).
 
 It works on the same packed problem as the other solvers (``S``, ``T``, the state ``Q``, ``A``,
-``root``; see ``_kernels``) and reuses their forward kinematics, task errors, Jacobian and
+``root``; see ``_state``) and reuses their forward kinematics, task errors, Jacobian and
 limit-respecting step. Per iteration, with ``W = diag(1 / stiffness)`` over the DOFs and a
 posture step ``z`` (toward the reference coordinates and an upright root):
 
@@ -23,22 +23,19 @@ import math
 import numba as nb
 import numpy as np
 
+from .._kernels.fk import fk_single as fk
 from ..constraints import clamp_angle, project_euler_motion, qaxis, qmul, qrot, wrap_angle
-from ._kernels import (
+from ._state import (
     apply_step,
     check_pose,
-    converged,
-    errors,
-    finish,
-    fk,
     init_state,
-    jacobian,
     locked,
     project_joint,
     set_from_coords,
     unpack_static,
     unpack_targets,
 )
+from ._tasks import converged, errors, finish, jacobian
 
 _SWIVEL_FRACTIONS = (1.0, 0.5, 0.0)
 _NATURAL_POLE_BEND = math.radians(45.0)
@@ -154,7 +151,7 @@ def weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r):  # pragma: no 
 def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, gain, upright,
                   pos_err, ori_err):  # pragma: no cover - compiled
     """The natural solve from the state ``Q``, ``A``, ``root`` (already projected by
-    ``_kernels.init_state``). ``winv (n,)``: 1 / stiffness per DOF; ``ref (n,)``: reference
+    ``_state.init_state``). ``winv (n,)``: 1 / stiffness per DOF; ``ref (n,)``: reference
     coordinate per DOF (NaN: none); ``gain``: share of the way to the reference per iteration;
     ``upright``: the same for the root's tilt (0: none). Runs until the tasks are within
     tolerance and the posture has settled, or ``max_iter``. Returns ``(iterations, converged)``."""
@@ -267,7 +264,7 @@ def natural_all(sf, si, tf, ti, off, Q, A, root, fparams, max_iter, winv, prior,
     orientation tolerance, step, posture gain, upright gain, limit margin, prior weight``.
     The posture reference of each Euler DOF is its start value moved a share ``prior weight``
     toward ``prior (n,)`` (NaN: the start value; inf: no posture term). Returns
-    ``(status, iterations, converged)``; status < 0: a bad pose (as ``_kernels.check_pose``).
+    ``(status, iterations, converged)``; status < 0: a bad pose (as ``_state.check_pose``).
     ``limbs (L, 3)``: two-bone chains solved first toward ``limb_targets (L, 3)`` (poles
     ``limb_poles (L, 3)`` where ``limb_use_pole``), after the posture reference is taken from
     the start pose."""

@@ -1,7 +1,8 @@
 """Chains and effectors: which joints an IK solve moves, and their DOF, as flat arrays.
 
 A ``Chain`` is built once per (skeleton, effectors, base, frozen joints, maximum length, root
-option) and cached on the skeleton, so repeated solves (a drag, a benchmark) pay no set-up.
+option) and kept with the skeleton (``skeleton.cached``), so repeated solves (a drag, a
+benchmark) pay no set-up.
 
 - Effectors are joint names or end-site names (an end site moves with its parent joint).
 - Each effector's chain runs from the effector's joint up to ``base`` (included; default: the
@@ -15,15 +16,13 @@ option) and cached on the skeleton, so repeated solves (a drag, a benchmark) pay
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Iterable
 
 import numpy as np
 
 from ..constraints import MODE_BALL, MODE_EULER, MODE_NONE, joint_modes
 from ..errors import ManikinError, SkeletonError, UnknownJointError
-
-_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+from ..skeleton import cached
 
 
 class Chain:
@@ -154,21 +153,13 @@ class Chain:
         self.base = base
         order = np.flatnonzero(moved)[::-1].astype(np.int64)
         dof_joint = np.array(dof_joint, np.int64).reshape(-1)
-        E = len(effectors)
-        self.static_i = np.concatenate([
-            np.array([J, E, len(dof_names), len(order)], np.int64),
-            parents.astype(np.int64), modes, has_box.astype(np.int64),
-            sk.n_axes.astype(np.int64), dof_joint, np.array(dof_type, np.int64).reshape(-1),
-            np.array(dof_k, np.int64).reshape(-1), anc.astype(np.int64).reshape(-1),
-            eff_joint, order]).astype(np.int64)
-        self.static_f = np.concatenate([
-            sk.rest_rotations.reshape(-1), sk.axes.reshape(-1), sk.lower.reshape(-1),
-            sk.upper.reshape(-1), sk.swing, sk.twist_lower, sk.twist_upper,
-            sk.twist_axes.reshape(-1), eff_offset.reshape(-1), [scale]]).astype(np.float64)
-        from . import _kernels
+        from ._state import pack_static, unpack_static
 
-        #: the same arrays as a tuple of views (see ``_kernels``' module docstring)
-        self.static = _kernels.unpack_static(self.static_f, self.static_i)
+        self.static_f, self.static_i = pack_static(
+            sk, modes, has_box, dof_joint, np.array(dof_type, np.int64).reshape(-1),
+            np.array(dof_k, np.int64).reshape(-1), anc, eff_joint, eff_offset, order, scale)
+        #: the same arrays as named views (``_state.Static``)
+        self.static = unpack_static(self.static_f, self.static_i)
         self._layouts: dict = {}
         self._poles: dict = {}
         self._rest_positions = None
@@ -216,10 +207,8 @@ def get_chain(skeleton, effectors: tuple[str, ...], base=None, frozen: Iterable[
     frozen = tuple(frozen) if not isinstance(frozen, str) else (frozen,)
     key = (effectors, base, frozen, max_chain_length, move_root)
     try:
-        per = _CACHE[skeleton]
-    except KeyError:
-        per = _CACHE[skeleton] = {}
-    except TypeError:
+        per = cached(skeleton, "ik.chain.chains", dict)
+    except AttributeError:
         raise ManikinError(f"skeleton: expected a Skeleton, got {type(skeleton).__name__}") \
             from None
     chain = per.get(key)

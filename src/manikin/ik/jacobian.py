@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._kernels.fk import fk_single
 from ..constraints import coordinates_from_rotations
-from . import _kernels
+from ._state import unpack_targets
+from ._tasks import jacobian as _jacobian
 from .chain import get_chain
 from .solve import _pose_arrays
 
@@ -34,19 +36,17 @@ def jacobian(skeleton, pose, effector: str, base: str | None = None, frozen=(),
     Q, root, off, _ = _pose_arrays(skeleton, pose)
     Q /= np.linalg.norm(Q, axis=1, keepdims=True)
     A = coordinates_from_rotations(skeleton, Q)
-    S = list(chain.static)
-    S[19] = np.ones(1)
-    S = tuple(S)
+    S = chain.static._replace(scale=np.ones(1))  # unscaled rows
     # one effector with position and orientation rows, unit weights
     tf = np.zeros(13)
     tf[3] = 1.0
     tf[7] = tf[8] = 1.0
     ti = np.array([1, 1, 0, 3, -1, -1, -1, 6], np.int64)
-    T = _kernels.unpack_targets(tf, ti)
+    T = unpack_targets(tf, ti)
     J = Q.shape[0]
     WQ = np.empty((J, 4))
     WP = np.empty((J, 3))
-    _kernels.fk(S[0], off, Q, root, WQ, WP)
+    fk_single(S.parents, off, Q, root, WQ, WP)
     Jm = np.empty((6, chain.n_dof))
-    _kernels.jacobian(S, T, WQ, WP, A, Jm)
+    _jacobian(S, T, WQ, WP, A, Jm)
     return Jm[:3].copy(), Jm[3:].copy(), chain.dof_names

@@ -215,7 +215,7 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
                                             tlist[:user]) if applies(skeleton) else _NO_LIMBS
     from .solve import _target_arrays
 
-    tf, ti, _, has_ori = _target_arrays(chain, tlist)
+    tf, ti = _target_arrays(chain, tlist)
     winv, ref = dof_weights(skeleton, chain)
     if upright is None:
         root_ori = any(n == skeleton.root and t.orientation is not None

@@ -65,3 +65,31 @@ class IKResult:
         return (f"IKResult(method={self.method!r}, converged={self.converged}, "
                 f"iterations={self.iterations}, position_error={self.position_error:.3g}, "
                 f"orientation_error={self.orientation_error:.3g}, at_limit={list(self.at_limit)})")
+
+
+class PackedResult(IKResult):
+    """An ``IKResult`` of ``solve_ik``'s fast path: its arrays and pose are views of the solve's
+    buffer (``_state.Output``), made on first access (a caller that reads only ``converged``
+    pays for none of them). The same values, types and behaviour as ``IKResult``."""
+
+    _LAZY = frozenset(("pose", "positions", "position_errors", "orientation_errors",
+                       "at_limit"))
+
+    def __getattr__(self, name):
+        d = self.__dict__
+        if name not in PackedResult._LAZY or "_out" not in d:
+            raise AttributeError(name)
+        from ._state import unpack_output
+
+        out = d["_out"]
+        E = len(d["effectors"])
+        names = d["_joint_names"]
+        o = unpack_output(out, d["_J"], E)
+        pose = object.__new__(Pose)
+        pose.__dict__.update(rotations=o.rotations, root_position=o.root_position,
+                             translations=None)
+        d.update(pose=pose, positions=o.positions, position_errors=o.position_errors,
+                 orientation_errors=o.orientation_errors,
+                 at_limit=(() if names is None
+                           else tuple(names[j] for j in np.flatnonzero(o.at_limit))))
+        return d[name]

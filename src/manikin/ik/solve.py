@@ -3,18 +3,27 @@
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
 
 from ..errors import ManikinError, ShapeError
-from ..skeleton import Pose
-from . import _kernels
+from ..skeleton import Pose, cached
+from ._attempts import CODES as _CODES
+from ._attempts import solve_packed
+from ._state import (
+    output_size,
+    pack_problem,
+    signature,
+    target_layout,
+    target_values,
+    unpack_output,
+)
 from .chain import get_chain
-from .fabrik import _tree as fabrik_tree
-from .result import IKResult
+from .fabrik import NO_TREE as _NO_TREE
+from .fabrik import pack_tree
+from .result import IKResult, PackedResult
 from .targets import Target, TargetError, as_target
 
 METHODS = ("dls", "jacobian_transpose", "ccd", "vector", "fabrik", "natural")
@@ -75,63 +84,19 @@ def _pose_arrays(skeleton, pose):
 
 
 def _target_arrays(chain, targets: list[Target]):
-    """``(tf, ti, has_pos, has_ori)``: the targets packed for ``_kernels.unpack_targets``."""
-    E = len(targets)
-    sig = tuple((t.position is not None, t.orientation is not None, t.pole is not None,
-                 t.pole_joint) for t in targets)
-    layout = chain._layouts.get(sig)
-    if layout is None:
-        has_pos = np.array([s[0] for s in sig], np.bool_)
-        has_ori = np.array([s[1] for s in sig], np.bool_)
-        row_pos = np.full(E, -1, np.int64)
-        row_ori = np.full(E, -1, np.int64)
-        row_pole = np.full(E, -1, np.int64)
-        pole_joint = np.full(E, -1, np.int64)
-        pole_base = np.full(E, -1, np.int64)
-        r = 0
-        for e, s in enumerate(sig):
-            if s[0]:
-                row_pos[e] = r
-                r += 3
-            if s[1]:
-                row_ori[e] = r
-                r += 3
-        for e, s in enumerate(sig):
-            if s[2]:
-                pole_joint[e], pole_base[e] = chain.pole_joints(e, s[3])
-                row_pole[e] = r
-                r += 3
-        ti = np.concatenate([has_pos, has_ori, row_pos, row_ori, pole_joint, pole_base,
-                             row_pole, [r]]).astype(np.int64)
-        layout = (ti, has_pos, has_ori)
-        chain._layouts[sig] = layout
-    ti, has_pos, has_ori = layout
-    tf = np.zeros(13 * E)
-    for e, t in enumerate(targets):
-        if t.position is not None:
-            tf[3 * e:3 * e + 3] = t.position
-        if t.orientation is not None:
-            tf[3 * E + 4 * e:3 * E + 4 * e + 4] = t.orientation
-        tf[7 * E + e] = t.weight
-        tf[8 * E + e] = t.orientation_weight * t.weight
-        if t.pole is not None:
-            tf[9 * E + 3 * e:9 * E + 3 * e + 3] = t.pole
-            tf[12 * E + e] = 0.1 * t.weight
-    return tf, ti, has_pos, has_ori
+    """``(tf, ti)``: the targets packed for ``_state.unpack_targets``."""
+    return (target_values(targets, len(targets)),
+            target_layout(chain, tuple(map(signature, targets))))
 
 
 def default_method(skeleton) -> str:
     """``"natural"`` on H-Anim humanoids, else ``"dls"``: what ``solve_ik`` uses by default."""
-    m = getattr(skeleton, "_manikin_ik_default", None)
-    if m is None:
+    def pick():
         from .natural import applies
 
-        m = "natural" if applies(skeleton) else "dls"
-        try:
-            object.__setattr__(skeleton, "_manikin_ik_default", m)
-        except (AttributeError, TypeError):
-            pass
-    return m
+        return "natural" if applies(skeleton) else "dls"
+
+    return cached(skeleton, "ik.solve.default_method", pick)
 
 
 def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: float = 1e-4,
@@ -210,14 +175,16 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
     # and packed then (``_Prepared``)
     if type(targets) is dict and type(pose) is Pose and (seed is None or type(seed) is int):
         try:
-            key = (id(skeleton), tuple(targets), method, tolerance, orientation_tolerance,
-                   max_iterations, step, sensitivity, restarts, nudges, seed, base, frozen,
-                   max_chain_length, move_root, type(max_iterations), type(restarts),
-                   type(nudges), type(move_root))
-            prep = _PREPARED.get(key)
+            key = (tuple(targets), method, tolerance, orientation_tolerance, max_iterations, step,
+                   sensitivity, restarts, nudges, seed, base, frozen, max_chain_length,
+                   move_root, type(max_iterations), type(restarts), type(nudges),
+                   type(move_root))
+            prep = skeleton._cache["ik.solve.prepared"].get(key)
         except TypeError:  # an unhashable option (a list of frozen joints): no fast path
             key = prep = None
-        if prep is not None and prep.skeleton_ref() is skeleton:
+        except (KeyError, AttributeError):  # nothing prepared yet, or not a Skeleton
+            prep = None
+        if prep is not None:
             result = prep.solve(pose, targets)
             if result is not None:
                 return result
@@ -295,37 +262,33 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
         return res
     dtype = pose.rotations.dtype if isinstance(pose.rotations, np.ndarray) else np.float64
     Q, root, off, trans = _pose_arrays(skeleton, pose)
-    tf, ti, has_pos, has_ori = _target_arrays(chain, solved)
-    sf, si = chain.static_f, chain.static_i
-    fi = fabrik_tree(chain) if method == "fabrik" else _NO_TREE
-    code = _CODES[method]
-    J = Q.shape[0]
-    E = len(names)
-    A = np.empty((J, 3))
-    at_limit = np.zeros(J, np.bool_)
-    pos_err = np.empty(E)
-    ori_err = np.empty(E)
-    positions = np.empty((E, 3))
-    fparams = np.array([tol, otol, stp, sens, _LIMIT_MARGIN])
-    seed_int = _seed(seed)
-    iparams = np.array([max_it, nudges, restarts, seed_int], np.int64)
-    status, total, conv, n_limit, used = _kernels.solve_all(
-        code, sf, si, tf, ti, fi, off, Q, A, root, fparams, iparams, pos_err, ori_err, positions,
-        at_limit)
+    fi = pack_tree(chain) if method == "fabrik" else _NO_TREE
+    sigs = tuple(map(signature, solved))
+    ti = target_layout(chain, sigs)
+    fparams = (tol, otol, stp, sens, _LIMIT_MARGIN)
+    iparams = (max_it, nudges, restarts, _seed(seed))
+    prep = _Prepared(skeleton, chain, names, sigs, ti, fi, _CODES[method], off, fparams,
+                     iparams, method)
+    out = np.zeros(prep.size)
+    target_values(solved, len(names), out)
+    status, total, conv, n_limit, used = solve_packed(prep.pi, prep.pf, Q, root, out)
     if status < 0:
         raise ShapeError("pose: rotations, root_position and translations must be finite"
                          if status == -1 else "pose.rotations: zero quaternion")
+    o = unpack_output(out, prep.J, prep.E)
+    Q, root, positions, pos_err, ori_err = (o.rotations, o.root_position, o.positions,
+                                            o.position_errors, o.orientation_errors)
     if swivel:
         from .poles import swivel_to_poles
 
         positions, pos_err, ori_err = swivel_to_poles(skeleton, chain, Q, root, trans, tlist,
                                                       tol, otol)
-    if (key is not None and type(pose.rotations) is np.ndarray and dtype == np.float64
-            and all(type(targets[n]) is Target for n in names)):
-        if len(_PREPARED) >= 64:
-            _PREPARED.clear()
-        _PREPARED[key] = _Prepared(skeleton, chain, names, tlist, ti, code, fi, fparams,
-                                   iparams, method)
+    if (key is not None and trans is None and type(pose.rotations) is np.ndarray
+            and dtype == np.float64 and all(type(targets[n]) is Target for n in names)):
+        prepared = cached(skeleton, "ik.solve.prepared", dict)
+        if len(prepared) >= 64:
+            prepared.clear()
+        prepared[key] = prep
     rot = Q if dtype != np.float32 else Q.astype(np.float32)
     return IKResult(
         pose=Pose(rot, root if dtype != np.float32 else root.astype(np.float32), trans),
@@ -335,7 +298,7 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
         positions=positions,
         position_errors=pos_err,
         orientation_errors=ori_err,
-        at_limit=(tuple(skeleton.names[j] for j in np.flatnonzero(at_limit))
+        at_limit=(tuple(skeleton.names[j] for j in np.flatnonzero(o.at_limit))
                   if n_limit else ()),
         method=method,
         restarts=used,
@@ -354,45 +317,35 @@ def _seed(seed) -> int:
 
 
 _MODULES: dict = {}
-_CODES = {"dls": 0, "jacobian_transpose": 1, "ccd": 2, "vector": 3, "fabrik": 4}
 _LIMIT_MARGIN = 1e-3  # a joint this close (radians) to a limit is reported on it
-_NO_TREE = np.zeros(64, np.int64)  # an empty FABRIK tree (header zeros)
-_PREPARED: dict = {}  # solve_ik's fast path: option key -> _Prepared
-
-
-def _signature(t: Target):
-    return (t.position is not None, t.orientation is not None, t.pole is not None, t.pole_joint)
+_F64 = np.dtype(np.float64)  # native float64 (one object: ``is`` tells it cheaply)
 
 
 class _Prepared:
-    """What ``solve_ik`` checked and packed for one (skeleton, effectors, options): a later call
-    with the same key only packs the target values and the pose, and calls the kernel."""
+    """What ``solve_ik`` checked and packed for one (skeleton, effectors, options), kept per
+    skeleton (``skeleton.cached``): a later call with the same options only writes the target
+    values and calls the kernel with the pose."""
 
-    __slots__ = ("skeleton_ref", "chain", "names", "sigs", "ti", "code", "fi", "fparams",
-                 "iparams", "method", "J", "E", "offsets", "joint_names", "pos_only")
+    __slots__ = ("names", "sigs", "pos_only", "method", "J", "E", "size", "pi", "pf",
+                 "joint_names")
 
-    def __init__(self, skeleton, chain, names, tlist, ti, code, fi, fparams, iparams, method):
-        self.skeleton_ref = weakref.ref(skeleton)
-        self.chain = chain
+    def __init__(self, skeleton, chain, names, sigs, ti, fi, code, off, fparams, iparams,
+                 method):
         self.names = names
-        self.sigs = [_signature(t) for t in tlist]
-        self.pos_only = all(s == (True, False, False, None) for s in self.sigs)
-        self.ti = ti
-        self.code = code
-        self.fi = fi
-        self.fparams = fparams
-        self.iparams = iparams
+        self.sigs = sigs
+        self.pos_only = all(s == (True, False, False, None) for s in sigs)
         self.method = method
         self.J = len(skeleton.names)
         self.E = len(names)
-        self.offsets = skeleton.offsets
+        self.size = output_size(self.J, self.E)
+        self.pi, self.pf = pack_problem(chain, ti, fi, code, off, fparams, iparams)
         self.joint_names = skeleton.names
 
     def solve(self, pose, targets):
         """The solve, or ``None`` when this call needs the checked path (another target layout,
         a pose that is not plain float64 arrays of the right shapes, a bad value)."""
         E = self.E
-        tf = np.zeros(13 * E)
+        sigs = self.sigs
         e = 0
         for t in targets.values():
             if type(t) is not Target:
@@ -400,48 +353,23 @@ class _Prepared:
             if self.pos_only:
                 if t.orientation is not None or t.pole is not None or t.position is None:
                     return None
-                tf[3 * e:3 * e + 3] = t.position
-            else:
-                if _signature(t) != self.sigs[e]:
-                    return None
-                if t.position is not None:
-                    tf[3 * e:3 * e + 3] = t.position
-                if t.orientation is not None:
-                    tf[3 * E + 4 * e:3 * E + 4 * e + 4] = t.orientation
-                if t.pole is not None:
-                    tf[9 * E + 3 * e:9 * E + 3 * e + 3] = t.pole
-                    tf[12 * E + e] = 0.1 * t.weight
-            w = t.weight
-            tf[7 * E + e] = w
-            tf[8 * E + e] = t.orientation_weight * w
+            elif signature(t) != sigs[e]:
+                return None
             e += 1
         rotations = pose.rotations
         root_position = pose.root_position
-        J = self.J
         if (pose.translations is not None or type(rotations) is not np.ndarray
-                or type(root_position) is not np.ndarray or rotations.dtype != np.float64
-                or root_position.dtype != np.float64 or rotations.shape != (J, 4)
+                or type(root_position) is not np.ndarray or rotations.dtype is not _F64
+                or root_position.dtype is not _F64 or rotations.shape != (self.J, 4)
                 or root_position.shape != (3,)):
             return None
-        Q = rotations.copy()
-        root = root_position.copy()
-        A = np.empty((J, 3))
-        at_limit = np.zeros(J, np.bool_)
-        pos_err = np.empty(E)
-        ori_err = np.empty(E)
-        positions = np.empty((E, 3))
-        chain = self.chain
-        status, total, conv, n_limit, used = _kernels.solve_all(
-            self.code, chain.static_f, chain.static_i, tf, self.ti, self.fi, self.offsets, Q, A,
-            root, self.fparams, self.iparams, pos_err, ori_err, positions, at_limit)
+        out = np.zeros(self.size)
+        target_values(targets.values(), E, out)
+        status, total, conv, n_limit, used = solve_packed(self.pi, self.pf, rotations,
+                                                          root_position, out)
         if status < 0:
             return None  # the checked path raises the error
-        new_pose = object.__new__(Pose)
-        new_pose.__dict__.update(rotations=Q, root_position=root, translations=None)
-        names = self.joint_names
-        return IKResult._make({
-            "pose": new_pose, "converged": bool(conv), "iterations": int(total),
-            "effectors": self.names, "positions": positions, "position_errors": pos_err,
-            "orientation_errors": ori_err,
-            "at_limit": (tuple(names[j] for j in np.flatnonzero(at_limit)) if n_limit else ()),
-            "method": self.method, "restarts": used})
+        return PackedResult._make({
+            "converged": bool(conv), "iterations": int(total), "effectors": self.names,
+            "method": self.method, "restarts": used, "_out": out, "_J": self.J, "_joint_names":
+            self.joint_names if n_limit else None})
