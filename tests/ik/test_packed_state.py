@@ -135,7 +135,9 @@ def test_fast_path_result_is_an_ordinary_result():
     again = pickle.loads(pickle.dumps(manikin.solve_ik(sk, start, tg, restarts=2)))
     np.testing.assert_array_equal(again.pose.rotations, first.pose.rotations)
     moved = dataclasses.replace(manikin.solve_ik(sk, start, tg, restarts=2), method="x")
-    assert moved.method == "x" and moved.errors == first.errors
+    assert moved.method == "x" and moved.iterations == first.iterations
+    np.testing.assert_array_equal(moved.position_errors, first.position_errors)
+    np.testing.assert_array_equal(moved.pose.rotations, first.pose.rotations)
 
 
 def test_prepared_solves_live_with_their_skeleton():
