@@ -154,50 +154,83 @@ def edit_to_all_clients(studio, state, n_clients: int = 8, n: int = 30) -> tuple
     return statistics.median(out), out[int(0.95 * (len(out) - 1))]
 
 
-def startup_to_scene(repeats: int = 3) -> float:
-    """Median seconds from launching ``manikin studio --port 0 --no-token`` (a new process)
-    until a websocket client has received the default scene's figure meshes."""
+def startup_to_drawn(repeats: int = 3, project: bool = True) -> dict:
+    """Seconds from launching ``manikin studio --port 0 [--project NEW_FOLDER]`` (a new
+    process, as ``make run`` does) until a real browser (Debian's Chromium through Playwright,
+    already running, as a user's is) shows every figure of the default scene.
+
+    "Shows" is judged on screenshots of the page, polled as fast as they can be taken: each
+    figure's colour (hue within 0.06, saturation over 0.08; the ground and background are grey)
+    covers at least 200 pixels. The time is taken after the screenshot that first shows all of
+    them, so it errs late by up to one screenshot. Also returns the medians of two earlier
+    stages: the URL printed (server up) and the page's panel shown."""
+    import colorsys
+    import io
     import os
     import re
+    import shutil
     import statistics
     import subprocess
+    import tempfile
     import time
 
-    import viser
-    from websockets.sync.client import connect
+    import numpy as np
+    from matplotlib.colors import rgb_to_hsv
+    from PIL import Image
+    from playwright.sync_api import sync_playwright
 
-    times = []
+    from manikin.studio.app import default_family
+    from manikin.studio.state import StudioState
+
+    st = StudioState()
+    default_family(st)
+    hues = [colorsys.rgb_to_hsv(*(np.array(f.color) / 255.0))[0] for f in st.figures()]
+
+    def shows_every_figure(png: bytes) -> bool:
+        hsv = rgb_to_hsv(np.asarray(Image.open(io.BytesIO(png)).convert("RGB")) / 255.0)
+        hsv = hsv[hsv[..., 1] > 0.08]
+        return all(np.sum(np.minimum(abs(hsv[:, 0] - w), 1 - abs(hsv[:, 0] - w)) < 0.06) >= 200
+                   for w in hues)
+
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1] / "src"))
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-m", "manikin.cli", "studio", "--port", "0",
-                                 "--no-token"], stdout=subprocess.PIPE, text=True, env=env)
-        try:
-            port = None
-            for line in proc.stdout:
-                m = re.search(r"open http://127\.0\.0\.1:(\d+)/", line)
-                if m:
-                    port = int(m.group(1))
-                    break
-            with connect(f"ws://127.0.0.1:{port}/", max_size=None,
-                         subprotocols=[f"viser-v{viser.__version__}"]) as ws:
-                import msgspec
-                from viser import _messages
-
-                # what a browser sends first: viser serves a client from its first camera
-                ws.send(msgspec.msgpack.encode(_messages.ViewerCameraMessage(
-                    wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 1.4, 4.0), fov=1.0, near=0.01,
-                    far=100.0, image_height=600, image_width=800, look_at=(0.0, 0.75, 0.0),
-                    up_direction=(0.0, 1.0, 0.0)).as_serializable_dict()))
-                while True:
-                    msg = ws.recv(timeout=60)
-                    if isinstance(msg, bytes) and b"/figures/dog/" in msg:
+    args = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+            "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+    stages = {"server up": [], "panel shown": [], "figures drawn": []}
+    with sync_playwright() as pw, tempfile.TemporaryDirectory() as tmp:
+        browser = pw.chromium.launch(executable_path=shutil.which("chromium"), headless=True,
+                                     args=args)
+        for k in range(repeats):
+            cmd = [sys.executable, "-m", "manikin.cli", "studio", "--port", "0"]
+            if project:
+                cmd += ["--project", str(Path(tmp) / f"project-{k}")]
+            page = browser.new_context(viewport={"width": 1280, "height": 800}).new_page()
+            t0 = time.perf_counter()
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env)
+            try:
+                url = None
+                for line in proc.stdout:
+                    m = re.search(r"open (http://127\.0\.0\.1:\d+/\S*)", line)
+                    if m:
+                        url = m.group(1)
                         break
-            times.append(time.perf_counter() - t0)
-        finally:
-            proc.terminate()
-            proc.wait(timeout=30)
-    return statistics.median(times)
+                if url is None:
+                    raise RuntimeError("manikin studio printed no URL")
+                stages["server up"].append(time.perf_counter() - t0)
+                page.goto(url)
+                page.get_by_text("manikin studio").first.wait_for(timeout=60000)
+                stages["panel shown"].append(time.perf_counter() - t0)
+                while not shows_every_figure(page.screenshot()):
+                    if time.perf_counter() - t0 > 60:
+                        raise TimeoutError("no figures drawn within 60 s")
+                stages["figures drawn"].append(time.perf_counter() - t0)
+            finally:
+                page.context.close()
+                proc.terminate()
+                proc.wait(timeout=30)
+        browser.close()
+    return {name: statistics.median(v) for name, v in stages.items()} | {
+        "runs": [round(v, 2) for v in stages["figures drawn"]]}
 
 
 IK_EFFECTORS = ("l_radiocarpal", "r_radiocarpal", "l_talocrural", "r_talocrural", "skullbase")
@@ -354,9 +387,11 @@ def clients_main() -> str:
     from manikin.studio.state import StudioState
 
     try:
-        start = f"{startup_to_scene(repeats=1):.2f} s"
-    except TimeoutError:  # a loaded machine: no scene within 60 s
-        start = "no scene within 60 s"
+        t = startup_to_drawn(repeats=3)
+        start = (f"{t['figures drawn']:.2f} s median (runs {t['runs']}; server up "
+                 f"{t['server up']:.2f} s, panel shown {t['panel shown']:.2f} s)")
+    except TimeoutError:  # a loaded machine: no figures within 60 s
+        start = "no figures drawn within 60 s"
     st = StudioState()
     default_family(st)
     studio = Studio(st, port=0).start()
