@@ -23,6 +23,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("fuzz-failures"))
     ap.add_argument("--memory-mb", type=float, default=500.0)
     ap.add_argument("--chunk", type=int, default=5000, help="print progress every N inputs")
+    ap.add_argument("--first-chunk", type=int, default=0,
+                    help="resume a run: skip the first K chunks (their inputs are the same for "
+                         "the same --seed and --chunk); the report counts the rest only")
     args = ap.parse_args(argv)
     failed = False
     print(f"fuzz: {args.count} inputs per reader, seed {args.seed}, failures to {args.out}",
@@ -31,8 +34,8 @@ def main(argv=None) -> int:
     for reader in args.readers.split(","):
         t0 = time.time()
         total = None
-        done = 0
-        k = 0
+        k = args.first_chunk
+        done = k * args.chunk
         while done < args.count:
             n = min(args.chunk, args.count - done)
             rep = run(reader, n, seed=args.seed * 100_000 + k, small=False, out=args.out,

@@ -89,10 +89,23 @@ def _json_paths(doc) -> list[tuple]:
     return paths
 
 
-def _typed(doc, rng: random.Random):
-    """The JSON document with one to three values replaced by values of other types."""
-    for _ in range(rng.randint(1, 3)):
+_PATHS: dict[bytes, list[tuple]] = {}  # the paths of each seed document, listed once
+
+
+def _paths_of(data: bytes, doc) -> list[tuple]:
+    if data not in _PATHS:
+        if len(_PATHS) > 64:
+            _PATHS.clear()
+        _PATHS[data] = _json_paths(doc)
+    return list(_PATHS[data])
+
+
+def _typed(doc, rng: random.Random, paths: list[tuple] | None = None):
+    """The JSON document with one to three values replaced by values of other types.
+    ``paths``: ``_json_paths(doc)`` if known (kept up to date here, in the same order)."""
+    if paths is None:
         paths = _json_paths(doc)
+    for _ in range(rng.randint(1, 3)):
         if not paths:
             break
         path = rng.choice(paths)
@@ -100,15 +113,22 @@ def _typed(doc, rng: random.Random):
         for k in path[:-1]:
             node = node[k]
         op = rng.randrange(6)
+        at = paths.index(path)
+        n = len(path)
+        end = at + 1
+        while end < len(paths) and paths[end][:n] == path:  # the paths below ``path``
+            end += 1
         if op == 0 and isinstance(node, dict):
             del node[path[-1]]
+            del paths[at:end]
             continue
         v = node[path[-1]]
         if op == 1 and isinstance(v, (int, float)) and not isinstance(v, bool):
             node[path[-1]] = rng.choice([v + 1, v - 1, -v, v * 1000, v + 0.5, 2**32 + v])
             continue
         # a copy: the same list or dict placed twice could later be put inside itself
-        node[path[-1]] = copy.deepcopy(rng.choice(JSON_VALUES))
+        node[path[-1]] = new = copy.deepcopy(rng.choice(JSON_VALUES))
+        paths[at + 1:end] = [path + q for q in _json_paths(new)]
     return doc
 
 
@@ -129,16 +149,27 @@ def _glb(doc, rest: bytes) -> bytes:
     return struct.pack("<4sII", b"glTF", 2, 12 + len(body)) + body
 
 
+_GUNZIPPED: dict[bytes, bytes] = {}
+
+
+def _gunzip(data: bytes) -> bytes:
+    if data not in _GUNZIPPED:
+        if len(_GUNZIPPED) > 64:
+            _GUNZIPPED.clear()
+        _GUNZIPPED[data] = gzip.decompress(data)
+    return _GUNZIPPED[data]
+
+
 def mutate(reader: str, data: bytes, rng: random.Random) -> bytes:
     """One mutation (sometimes two stacked) of ``data`` for ``reader``."""
     gz = reader == "wrz"
     if gz:
-        data = gzip.decompress(data)
+        data = _gunzip(data)
     out = _one(reader, data, rng)
     if rng.random() < 0.15:
         out = _one(reader, out, rng)
     if gz and rng.random() < 0.9:
-        out = gzip.compress(out, mtime=0)
+        out = gzip.compress(out, compresslevel=1, mtime=0)  # level 9 costs more than the read
         if rng.random() < 0.1:
             out = out[: rng.randrange(len(out))]
     return out
@@ -151,12 +182,13 @@ def _one(reader: str, data: bytes, rng: random.Random) -> bytes:
             doc, rest = _glb_parts(data)
             try:
                 if doc is not None:
-                    return _glb(_typed(doc, rng), rest)
+                    return _glb(_typed(doc, rng, _paths_of(data, doc)), rest)
             except RecursionError:
                 pass
         else:
             try:
-                return json.dumps(_typed(json.loads(data), rng)).encode()
+                doc = json.loads(data)
+                return json.dumps(_typed(doc, rng, _paths_of(data, doc))).encode()
             except (ValueError, RecursionError):
                 pass
     if op == 0 or op == 1:
