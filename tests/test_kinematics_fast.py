@@ -25,12 +25,30 @@ def test_prepared_model_matches_and_reuses_its_buffers(figure):
     np.testing.assert_array_equal(r0, wr[0])
     np.testing.assert_array_equal(p0, wp[0])
     r1, p1 = model(np.ascontiguousarray(rot[1]), root[1].copy())
-    assert r1 is r0 or np.shares_memory(r1, r0)  # the same buffers, overwritten
+    assert r1 is r0 and p1 is p0 and np.shares_memory(r0, model.world)  # overwritten
     np.testing.assert_array_equal(p1, wp[1])
-    with pytest.raises(ShapeError, match="FKModel"):
-        model(rot[0].astype(np.float32), root[0])
-    with pytest.raises(ShapeError, match="FKModel"):
-        model(rot[:2], root[0])
+    np.testing.assert_array_equal(model.world[:, 4:], wp[1])
+
+
+def test_prepared_model_converts_other_arrays_and_refuses_bad_shapes(figure):
+    sk, rot, root = figure
+    model = FKModel(sk)
+    wr, wp = forward_kinematics(sk, rot[1], root[1])
+    readonly = np.ascontiguousarray(rot[1])
+    readonly.setflags(write=False)
+    for q in (readonly, rot[1].tolist(), np.asfortranarray(rot[1])):
+        _, p = model(q, list(root[1]))
+        np.testing.assert_array_equal(p, wp)
+    _, p32 = model(rot[1].astype(np.float32), root[1])  # converted to float64
+    np.testing.assert_allclose(p32, wp, atol=1e-6)
+    model(np.ascontiguousarray(rot[0]), root[0].copy())
+    before = model.world.copy()
+    for q, r in ((rot[:2], root[0]), (rot[0][:, :3], root[0]), (rot[0], root[0][:2])):
+        with pytest.raises(ShapeError, match="FKModel: expected rotations"):
+            model(np.ascontiguousarray(q), np.ascontiguousarray(r))
+    np.testing.assert_array_equal(model.world, before)  # a refused call writes nothing
+    with pytest.raises(ShapeError, match="FKModel: rotations"):
+        model(np.full((len(sk.names), 4), "x"), root[0])
 
 
 @pytest.mark.parametrize("threads", [None, 1, 2])

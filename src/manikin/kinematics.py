@@ -6,6 +6,7 @@ its translation when given); column vectors; wxyz quaternions. Leading dimension
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING
 
@@ -156,44 +157,51 @@ def _batch_args(skeleton: Skeleton, rotations, root_positions, translations):
 
 class FKModel:
     """Forward kinematics prepared for one skeleton, with reused output buffers (as
-    pinocchio's ``Model`` / ``Data`` pair): the cheapest call for one float64 pose at a time.
+    pinocchio's ``Model`` / ``Data`` pair): the cheapest call for one pose at a time.
 
     ``model(rotations (J, 4), root_position (3,))`` computes into ``model.world (J, 7)``
     (world wxyz, then xyz, per joint) and returns ``(world_rotations (J, 4), world_positions
-    (J, 3))``, views of it that the next call overwrites (copy them to keep them). The inputs
-    must be C-contiguous float64 arrays of those shapes (checked); no translations.
+    (J, 3))``: views of it that the next call overwrites (copy them to keep them). The same
+    bits as ``forward_kinematics``; no translations. Writeable C-contiguous float64 inputs take
+    the fast path (one compiled call, nothing allocated, shapes checked inside it); anything
+    else of those shapes is converted first; other shapes raise ``ShapeError``.
     """
 
     def __init__(self, skeleton: Skeleton):
         J = skeleton.parents.shape[0]
-        static = np.zeros((J, 4))
-        static[:, :3] = skeleton.offsets
-        static[:, 3] = skeleton.parents
-        static.setflags(write=False)
+        buffer = np.zeros((J, _fk.PREPARED_COLUMNS))
+        buffer[:, 7:10] = skeleton.offsets
+        buffer[:, 10] = skeleton.parents
         self.skeleton = skeleton
-        self.world = np.zeros((J, 7))
-        self.world[:, 0] = 1.0
-        self.world_rotations = self.world[:, :4]
-        self.world_positions = self.world[:, 4:]
-        self._static = static
-        self._shape = (J, 4)
+        self.world = buffer[:, :7]
+        self.world_rotations = buffer[:, :4]
+        self.world_positions = buffer[:, 4:7]
+        self._buffer = buffer
+        self._result = (self.world_rotations, self.world_positions)
         kernel = _fk.fk_prepared
-        kernel(static, np.ascontiguousarray(skeleton.rest_rotations), skeleton.offsets[0].copy(),
-               self.world)
-        # the compiled entry point of the one signature skips numba's type dispatch (~1 µs);
-        # the dispatcher itself where numba does not expose it
-        overload = kernel.overloads.get(kernel.signatures[0]) if kernel.signatures else None
-        self._kernel = getattr(overload, "entry_point", kernel)
+        kernel(buffer, np.array(skeleton.rest_rotations, order="C"), skeleton.offsets[0].copy())
+        # the one signature: a call with other types raises TypeError (caught below) instead
+        # of compiling a new specialisation
+        kernel.disable_compile()
+        self._compute = functools.partial(kernel, buffer)
 
     def __call__(self, rotations, root_position):
-        if not (type(rotations) is np.ndarray and rotations.shape == self._shape
-                and rotations.dtype == _F64 and rotations.flags.c_contiguous
-                and type(root_position) is np.ndarray and root_position.shape == (3,)
-                and root_position.dtype == _F64 and root_position.flags.c_contiguous):
-            raise ShapeError(f"FKModel: expected C-contiguous float64 rotations {self._shape} "
-                             "and root_position (3,)")
-        self._kernel(self._static, rotations, root_position, self.world)
-        return self.world_rotations, self.world_positions
+        try:
+            if not self._compute(rotations, root_position):
+                return self._result
+        except TypeError:  # not writeable C-contiguous float64 arrays
+            pass
+        return self._converted_call(rotations, root_position)
+
+    def _converted_call(self, rotations, root_position):
+        J = self._buffer.shape[0]
+        rot = _float_array(rotations, "FKModel: rotations")
+        root = _float_array(root_position, "FKModel: root_position")
+        if rot.shape != (J, 4) or root.shape != (3,):
+            raise ShapeError(f"FKModel: expected rotations ({J}, 4) and root_position (3,), "
+                             f"got {rot.shape} and {root.shape}")
+        self._compute(np.array(rot, _F64, order="C"), np.array(root, _F64, order="C"))
+        return self._result
 
 
 def _check_out(a, shape, dtype, name) -> np.ndarray:

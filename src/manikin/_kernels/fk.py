@@ -87,27 +87,38 @@ def empty_translations(dtype) -> np.ndarray:
 
 # ---- prepared models and the positions-only path --------------------------------------------
 
-@nb.njit(cache=True, nogil=True)
-def fk_prepared(static, rotations, root_position, out):  # pragma: no cover - compiled
-    """One pose into ``out (J, 7)`` (world wxyz then xyz per joint); ``static (J, 4)``: the
-    offsets, then the parent index (as a float). Four arguments: the cheapest call."""
+#: Columns of a prepared model's buffer ``(J, 11)``: world wxyz, world xyz, offset xyz, parent.
+PREPARED_COLUMNS = 11
+
+
+# ``_nrt=False``: the kernel allocates nothing, so its arguments are unboxed without numba's
+# reference-counted wrappers (one allocation per array argument saved, ~0.2 µs a call).
+@nb.njit(cache=True, nogil=True, _nrt=False)
+def fk_prepared(model, rotations, root_position):  # pragma: no cover - compiled
+    """One pose into the prepared buffer ``model (J, 11)`` (world wxyz, world xyz, then the
+    joint's offset and parent index (as a float), read only). ``rotations (J, 4)``,
+    ``root_position (3,)``. Returns 0, or 1 (nothing written) when a shape does not match."""
+    J = model.shape[0]
+    if rotations.shape[0] != J or rotations.shape[1] != 4 or root_position.shape[0] != 3:
+        return 1
     for c in range(4):
-        out[0, c] = rotations[0, c]
+        model[0, c] = rotations[0, c]
     for c in range(3):
-        out[0, 4 + c] = root_position[c]
-    for j in range(1, rotations.shape[0]):
-        p = int(static[j, 3])
-        aw, ax, ay, az = out[p, 0], out[p, 1], out[p, 2], out[p, 3]
+        model[0, 4 + c] = root_position[c]
+    for j in range(1, J):
+        p = int(model[j, 10])
+        aw, ax, ay, az = model[p, 0], model[p, 1], model[p, 2], model[p, 3]
         r = q_mul(aw, ax, ay, az, rotations[j, 0], rotations[j, 1], rotations[j, 2],
                   rotations[j, 3])
-        v = q_rotate(aw, ax, ay, az, static[j, 0], static[j, 1], static[j, 2])
-        out[j, 0] = r[0]
-        out[j, 1] = r[1]
-        out[j, 2] = r[2]
-        out[j, 3] = r[3]
-        out[j, 4] = out[p, 4] + v[0]
-        out[j, 5] = out[p, 5] + v[1]
-        out[j, 6] = out[p, 6] + v[2]
+        v = q_rotate(aw, ax, ay, az, model[j, 7], model[j, 8], model[j, 9])
+        model[j, 0] = r[0]
+        model[j, 1] = r[1]
+        model[j, 2] = r[2]
+        model[j, 3] = r[3]
+        model[j, 4] = model[p, 4] + v[0]
+        model[j, 5] = model[p, 5] + v[1]
+        model[j, 6] = model[p, 6] + v[2]
+    return 0
 
 
 @nb.njit(cache=True, nogil=True)
