@@ -92,8 +92,9 @@ PREPARED_COLUMNS = 11
 
 
 # ``_nrt=False``: the kernel allocates nothing, so its arguments are unboxed without numba's
-# reference-counted wrappers (one allocation per array argument saved, ~0.2 µs a call).
-@nb.njit(cache=True, nogil=True, _nrt=False)
+# reference-counted wrappers (one allocation per array argument saved, ~0.2 µs a call); the GIL
+# is kept: releasing and taking it back costs more (~0.3 µs) than this kernel's work.
+@nb.njit(cache=True, _nrt=False)
 def fk_prepared(model, rotations, root_position):  # pragma: no cover - compiled
     """One pose into the prepared buffer ``model (J, 11)`` (world wxyz, world xyz, then the
     joint's offset and parent index (as a float), read only). ``rotations (J, 4)``,
