@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from batch_corpus import Cluster, make_corpus
+from helpers.batch_corpus import Cluster, make_corpus
 
 
 @pytest.fixture(scope="session")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from batch_corpus import DATA, make_corpus, truncated_bvh
+from helpers.batch_corpus import DATA, make_corpus, truncated_bvh
 
 import manikin
 from manikin.batch import fit_motion, load_name_map, run_batch

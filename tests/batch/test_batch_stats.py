@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from batch_corpus import DATA, truncated_bvh
+from helpers.batch_corpus import DATA, truncated_bvh
 
 import manikin
 from manikin.batch.geometry import MEASURES, geometry_angles, limits_model

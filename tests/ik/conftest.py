@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from ik_figures import humanoid
+from helpers.ik_figures import humanoid
 
 
 @pytest.fixture(scope="session")

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from ik_figures import BODY_EFFECTORS, arm7, free_chain, reachable
+from helpers.ik_figures import BODY_EFFECTORS, arm7, free_chain, reachable
 
 import manikin
 from manikin.constraints import coordinates_from_rotations, within_limits

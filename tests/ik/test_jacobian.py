@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ik_figures import BODY_EFFECTORS, arm7, free_chain, hard_arm, humanoid, reachable
+from helpers.ik_figures import BODY_EFFECTORS, arm7, free_chain, hard_arm, humanoid, reachable
 
 from manikin import constraints as C
 from manikin.ik import get_chain, jacobian

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ik_figures import BODY_EFFECTORS, arm7, free_chain, hard_arm, reachable
+from helpers.ik_figures import BODY_EFFECTORS, arm7, free_chain, hard_arm, reachable
 
 import manikin
 from manikin.constraints import within_limits

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from rot_testutils import assert_same_rotation
+from helpers.rotation_checks import assert_same_rotation
 
 from manikin.rotations import (
     cartesian_from_cylindrical,

@@ -3,7 +3,7 @@ broadcasting, memory layouts, empty batches and dtype promotion."""
 
 import numpy as np
 import pytest
-from rot_testutils import assert_same_rotation, random_quats
+from helpers.rotation_checks import assert_same_rotation, random_quats
 
 from manikin.errors import ShapeError
 from manikin.rotations import _kernels as K

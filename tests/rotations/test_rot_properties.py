@@ -2,9 +2,7 @@
 near-identity and near-180° samples."""
 
 import numpy as np
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from rot_testutils import (
+from helpers.rotation_checks import (
     DTYPES,
     SHAPES,
     assert_same_rotation,
@@ -12,6 +10,8 @@ from rot_testutils import (
     samples,
     tol,
 )
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from manikin.rotations import (
     EULER_SEQUENCES,

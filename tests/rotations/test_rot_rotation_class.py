@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from rot_testutils import assert_same_rotation, random_quats
+from helpers.rotation_checks import assert_same_rotation, random_quats
 from scipy.spatial.transform import Rotation as SciRot
 
 import manikin

@@ -4,7 +4,7 @@ import warnings
 
 import numpy as np
 import pytest
-from rot_testutils import assert_same_rotation, random_quats, wrap_diff
+from helpers.rotation_checks import assert_same_rotation, random_quats, wrap_diff
 from scipy.spatial.transform import Rotation as SciRot
 from scipy.spatial.transform import Slerp
 

@@ -12,7 +12,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-from studio_figures import make_dog, make_humanoid  # noqa: E402
+from helpers.studio_figures import make_dog, make_humanoid  # noqa: E402
 
 from manikin.studio import posing  # noqa: E402
 from manikin.studio.body import body_shapes  # noqa: E402

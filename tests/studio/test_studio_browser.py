@@ -19,7 +19,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-from studio_figures import make_dog, make_humanoid  # noqa: E402
+from helpers.studio_figures import make_dog, make_humanoid  # noqa: E402
 
 from manikin.studio.app import Studio, StudioConfigError, add_on_ground, default_family  # noqa: E402
 from manikin.studio.state import StudioState  # noqa: E402

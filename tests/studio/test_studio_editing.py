@@ -13,7 +13,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-from studio_figures import make_dog, make_humanoid  # noqa: E402
+from helpers.studio_figures import make_dog, make_humanoid  # noqa: E402
 
 from manikin.studio.app import add_on_ground  # noqa: E402
 from manikin.studio.exchange import export_bytes, import_upload  # noqa: E402

@@ -13,7 +13,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-from studio_figures import make_dog, make_humanoid  # noqa: E402
+from helpers.studio_figures import make_dog, make_humanoid  # noqa: E402
 
 from manikin.errors import ParseError  # noqa: E402
 from manikin.studio import posing  # noqa: E402

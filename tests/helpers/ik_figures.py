@@ -1,7 +1,4 @@
-"""Test figures for the IK tests: small arms built with ``Joint`` and the built-in humanoid.
-
-(A module of its own, not ``conftest``: other test folders have a ``conftest`` too.)
-"""
+"""Test figures for the IK tests: small arms built with ``Joint`` and the built-in humanoid."""
 
 from __future__ import annotations
 
