@@ -1,10 +1,13 @@
-"""Small skeletons built for the studio tests (the studio must work with any Skeleton)."""
+"""Small skeletons built for the studio tests (the studio must work with any Skeleton), and the
+families of figures the studio tests start from."""
 
 from __future__ import annotations
 
 import math
 
 from manikin.skeleton import EndSite, Joint, Skeleton
+from manikin.studio.app import StudioConfigError, add_on_ground, default_family
+from manikin.studio.state import StudioState
 
 D = math.radians
 
@@ -58,3 +61,22 @@ def make_dog() -> Skeleton:
                     lower=(-2.0,), upper=(2.0,))]
     sites = [EndSite(f"{n}_paw", f"{n}_knee", (0, -0.22, 0)) for n in ("fl", "fr", "bl", "br")]
     return Skeleton(tuple(J), tuple(sites), "dog")
+
+
+def family() -> StudioState:
+    """The test figures' family: an adult, a child (0.7 scale) and a dog, side by side."""
+    st = StudioState()
+    add_on_ground(st, make_humanoid(), x=-1.2, name="Adult", figure_id="adult")
+    add_on_ground(st, make_humanoid(0.7), x=0.0, name="Child", figure_id="child")
+    add_on_ground(st, make_dog(), x=1.2, name="Dog", figure_id="dog")
+    return st
+
+
+def family_state() -> StudioState:
+    """The paper's family from ``manikin.models``; the test figures until all models exist."""
+    st = StudioState()
+    try:
+        default_family(st)
+    except StudioConfigError:
+        st = family()
+    return st

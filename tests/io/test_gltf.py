@@ -6,11 +6,11 @@ import base64
 import json
 import math
 import struct
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from validators import harness
 
 import manikin
 from manikin import Joint, Motion, ParseError, Skeleton
@@ -18,8 +18,6 @@ from manikin.io.gltf import gltf_document, load_gltf, save_gltf
 from manikin.rotations import quat_from_axis_angle, quat_multiply, quat_normalize
 
 TESTS = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(TESTS / "validators"))
-import harness  # noqa: E402
 
 BVH = TESTS / "data" / "bvh"
 

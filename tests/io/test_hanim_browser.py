@@ -10,11 +10,11 @@ with the reason otherwise; a failure under ``CI=true``).
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from validators import harness
 
 import manikin
 from manikin import Joint, Motion, Skeleton
@@ -22,8 +22,6 @@ from manikin.io.hanim import load_hanim, save_hanim
 from manikin.rotations import quat_from_axis_angle, quat_multiply, quat_normalize, quat_slerp
 
 TESTS = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(TESTS / "validators"))
-import harness  # noqa: E402
 
 BVH = TESTS / "data" / "bvh"
 HANIM = TESTS / "data" / "hanim"

@@ -4,18 +4,16 @@ manikin's forward kinematics does."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from validators import harness
 
 import manikin
 from manikin.constraints import random_rotations
 
 TESTS = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(TESTS / "validators"))
-import harness  # noqa: E402
 
 CMU = TESTS / "data" / "bvh" / "cmu_131_03_maxfriendly_meters.bvh"
 

@@ -4,15 +4,10 @@ as the drag default."""
 from __future__ import annotations
 
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from helpers.studio_figures import make_dog, make_humanoid  # noqa: E402
+from helpers.studio_figures import make_dog, make_humanoid
 
 from manikin.studio import posing  # noqa: E402
 from manikin.studio.body import body_shapes  # noqa: E402

@@ -5,27 +5,20 @@ One studio and few page loads for the module (software WebGL on 2 cores is slow)
 from __future__ import annotations
 
 import math
-import os
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from test_studio_browser import (  # noqa: E402
+from helpers.studio_browser import (
     ARTIFACTS,
     VIEW,
-    browser,  # noqa: F401  (the module's fixtures: one Chromium, one studio)
     newest_session,
     open_page,
     project_to_pixels,
     slider_input,
-    studio,  # noqa: F401
-    wait_for,
 )
+from helpers.waiting import wait_for
 
 from manikin.studio.camera import MIN_HEIGHT, PANEL_PX, scene_points  # noqa: E402
 

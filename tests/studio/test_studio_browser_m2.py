@@ -5,25 +5,20 @@ from __future__ import annotations
 
 import asyncio
 import math
-import os
-import sys
 import time
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from test_studio_browser import (  # noqa: E402
+from helpers.studio_browser import (
     ARTIFACTS,
-    family_state,
     framed_camera,
     newest_session,
     open_page,
     project_to_pixels,
     slider_input,
-    wait_for,
 )
+from helpers.studio_figures import family_state
+from helpers.waiting import wait_for
 
 from manikin.studio.app import Studio  # noqa: E402
 from manikin.studio.keyframes import build_clip  # noqa: E402

@@ -4,35 +4,16 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
-import time
 import urllib.error
 import urllib.request
 
 import pytest
+from helpers.studio_client import start
 
 pytest.importorskip("viser")
-
-
-def start(*args, cwd=None):
-    proc = subprocess.Popen([sys.executable, "-m", "manikin.cli", "studio", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            cwd=cwd)
-    lines = []
-    deadline = time.time() + 90
-    while time.time() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            break
-        lines.append(line)
-        m = re.search(r"open (http://\S+)", line)
-        if m:
-            return proc, m.group(1), lines
-    proc.kill()
-    raise AssertionError("no URL printed:\n" + "".join(lines))
 
 
 def test_studio_starts_prints_url_and_autosaves_on_stop(tmp_path):

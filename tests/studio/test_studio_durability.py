@@ -10,13 +10,13 @@ import os
 import random
 import signal
 import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.studio_client import start
 
 from manikin import models
 from manikin.studio.persistence import (
@@ -218,8 +218,6 @@ def test_avatar_claims_are_saved_and_taken_back_by_the_same_name(tmp_path):
 
 # ---- kill -9 of a real server ----------------------------------------------------------------
 viser = pytest.importorskip("viser")
-sys.path.insert(0, os.path.dirname(__file__))
-from test_studio_cli import start  # noqa: E402
 
 
 def _decode(raw: bytes) -> list[dict]:

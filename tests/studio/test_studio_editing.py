@@ -5,31 +5,17 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
+from helpers.studio_figures import family, make_dog, make_humanoid
 
-sys.path.insert(0, os.path.dirname(__file__))
-
-from helpers.studio_figures import make_dog, make_humanoid  # noqa: E402
-
-from manikin.studio.app import add_on_ground  # noqa: E402
 from manikin.studio.exchange import export_bytes, import_upload  # noqa: E402
 from manikin.studio.ikdrag import IKDrag, to_world  # noqa: E402
 from manikin.studio.keyframes import build_clip, mirror_names, mirror_pose  # noqa: E402
 from manikin.studio.persistence import load_project, save_project  # noqa: E402
 from manikin.studio.scene import display_points  # noqa: E402
 from manikin.studio.state import StudioError, StudioState  # noqa: E402
-
-
-def family() -> StudioState:
-    st = StudioState()
-    add_on_ground(st, make_humanoid(), x=-1.2, name="Adult", figure_id="adult")
-    add_on_ground(st, make_humanoid(0.7), x=0.0, name="Child", figure_id="child")
-    add_on_ground(st, make_dog(), x=1.2, name="Dog", figure_id="dog")
-    return st
 
 
 class _FakeClient:  # IKDrag.drag only needs an id (the gizmo is not touched)

@@ -388,10 +388,8 @@ def test_cli_drive_picks_the_first_humanoid_or_the_named_figure(tmp_path):
 
 def test_manikin_studio_drive_replays_into_the_adult():
     import signal
-    import sys
 
-    sys.path.insert(0, str(Path(__file__).parent))
-    from test_studio_cli import start
+    from helpers.studio_client import start
 
     proc, url, lines = start("--port", "0", "--drive", str(WALK))
     try:

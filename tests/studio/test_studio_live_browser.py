@@ -6,25 +6,20 @@ screenshot ``docs/img/studio-live.png``."""
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from test_studio_browser import (  # noqa: E402
+from helpers.studio_browser import (
     ARTIFACTS,
-    browser,  # noqa: F401  (the session's Chromium)
     figure_is_drawn,
     newest_session,
     open_page,
     project_to_pixels,
-    wait_for,
 )
+from helpers.waiting import wait_for
 
 from manikin.studio.app import Studio, default_family  # noqa: E402
 from manikin.studio.live import load_tracker_csv  # noqa: E402

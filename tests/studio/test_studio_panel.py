@@ -3,18 +3,15 @@ shown. Real servers and real websocket clients speaking viser's protocol."""
 
 from __future__ import annotations
 
-import os
-import sys
 import time
 
 import numpy as np
 import pytest
+from helpers.studio_client import Client, client_session
+from helpers.studio_figures import family_state
+from helpers.waiting import wait_for
 
 pytest.importorskip("viser")
-sys.path.insert(0, os.path.dirname(__file__))
-
-from test_studio_browser import family_state, wait_for  # noqa: E402
-from test_studio_security import Client, client_session  # noqa: E402
 
 from manikin.studio.app import Studio  # noqa: E402
 from manikin.studio.panels import MODE_HELP, MODES  # noqa: E402

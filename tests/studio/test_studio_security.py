@@ -6,10 +6,7 @@ opens, viser's share-tunnel request, and uploads that are too big, lie about the
 from __future__ import annotations
 
 import gzip
-import os
 import re
-import socket
-import sys
 import threading
 import time
 import urllib.error
@@ -19,66 +16,16 @@ import zlib
 from pathlib import Path
 
 import pytest
+from helpers.studio_client import Client, client_session, start
+from helpers.waiting import wait_for
 
 viser = pytest.importorskip("viser")
 from viser import _messages  # noqa: E402
-from websockets.exceptions import ConnectionClosed, InvalidStatus  # noqa: E402
-from websockets.sync.client import connect  # noqa: E402
+from websockets.exceptions import InvalidStatus  # noqa: E402
 
 from manikin.studio.app import Studio  # noqa: E402
 from manikin.studio.gate import interface_addresses  # noqa: E402
 from manikin.studio.state import StudioState  # noqa: E402
-
-sys.path.insert(0, os.path.dirname(__file__))
-from test_studio_cli import start  # noqa: E402
-
-SUBPROTOCOL = f"viser-v{viser.__version__}"
-
-
-def wait_for(cond, timeout=60.0, what="condition"):
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        if cond():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
-
-
-class Client:
-    """A raw viser websocket client that reads (and drops) everything the server sends."""
-
-    def __init__(self, port: int, headers: dict, host: str = "127.0.0.1"):
-        """``host``: the name in the URL (and so in ``Host``); the socket goes to 127.0.0.1."""
-        sock = socket.create_connection(("127.0.0.1", port), timeout=30)
-        self.ws = connect(f"ws://{host}:{port}/", sock=sock, subprotocols=[SUBPROTOCOL],
-                          additional_headers=headers, max_size=None, open_timeout=30)
-        self.received = 0
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def hello(self) -> Client:
-        """What a browser sends first: viser counts a client as connected from its first
-        camera report."""
-        self.send(_messages.ViewerCameraMessage(
-            wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 1.4, 4.0), fov=1.0, near=0.01, far=100.0,
-            image_height=600, image_width=800, look_at=(0.0, 0.75, 0.0),
-            up_direction=(0.0, 1.0, 0.0)))
-        return self
-
-    def _read(self):
-        try:
-            for _ in self.ws:
-                self.received += 1
-        except ConnectionClosed:
-            pass
-
-    def send(self, message) -> None:
-        import msgspec
-
-        self.ws.send(msgspec.msgpack.encode(message.as_serializable_dict()))
-
-    def close(self):
-        self.ws.close()
 
 
 @pytest.fixture(scope="module")
@@ -95,15 +42,6 @@ def page_status(url: str, headers: dict | None = None) -> int:
             return r.status
     except urllib.error.HTTPError as exc:
         return exc.code
-
-
-def client_session(studio, client):
-    known = set(studio.sessions)
-    client.hello()
-    wait_for(lambda: set(studio.sessions) - known, what="the session")
-    cid = max(set(studio.sessions) - known)
-    wait_for(lambda: cid in studio.uploads, what="the upload guard")
-    return studio.sessions[cid], studio.uploads.get(cid)
 
 
 # ---- Origin, Host, token ---------------------------------------------------------------------

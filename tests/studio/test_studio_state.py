@@ -5,31 +5,19 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
 import time
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from helpers.studio_figures import make_dog, make_humanoid  # noqa: E402
+from helpers.studio_figures import family, make_dog, make_humanoid
 
 from manikin.errors import ParseError  # noqa: E402
 from manikin.studio import posing  # noqa: E402
-from manikin.studio.app import Studio, StudioConfigError, add_on_ground  # noqa: E402
+from manikin.studio.app import Studio, StudioConfigError  # noqa: E402
 from manikin.studio.gate import is_local_host  # noqa: E402
 from manikin.studio.persistence import SCENE_FILE, load_project, save_project  # noqa: E402
 from manikin.studio.scene import display_points, figure_geometry, quat_from_z_to  # noqa: E402
 from manikin.studio.state import StudioError, StudioState  # noqa: E402
-
-
-def family() -> StudioState:
-    st = StudioState()
-    add_on_ground(st, make_humanoid(), x=-1.2, name="Adult", figure_id="adult")
-    add_on_ground(st, make_humanoid(0.7), x=0.0, name="Child", figure_id="child")
-    add_on_ground(st, make_dog(), x=1.2, name="Dog", figure_id="dog")
-    return st
 
 
 def test_angles_round_trip_every_joint_kind():

@@ -5,16 +5,11 @@ skins' neighbouring keys and poses, and each figure playing on its own clock."""
 from __future__ import annotations
 
 import math
-import os
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from test_studio_editing import family  # noqa: E402
+from helpers.studio_figures import family
 
 from manikin.studio.app import load_file_figure  # noqa: E402
 from manikin.studio.body import body_shapes  # noqa: E402

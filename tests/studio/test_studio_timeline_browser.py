@@ -8,25 +8,14 @@ from __future__ import annotations
 import colorsys
 import io
 import math
-import os
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from test_studio_browser import (  # noqa: E402
-    ARTIFACTS,
-    browser,  # noqa: F401  (the module's fixture: the session's Chromium)
-    family_state,
-    framed_camera,
-    newest_session,
-    open_page,
-    wait_for,
-)
+from helpers.studio_browser import ARTIFACTS, framed_camera, newest_session, open_page
+from helpers.studio_figures import family_state
+from helpers.waiting import wait_for
 
 from manikin.studio.app import Studio, load_file_figure  # noqa: E402
 from manikin.studio.camera import PANEL_PX  # noqa: E402

@@ -3,24 +3,17 @@ docs' screenshot), the Help tab, and the Display switch changing one browser's v
 
 from __future__ import annotations
 
-import os
-import sys
 import time
 
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from test_studio_browser import (  # noqa: E402
+from helpers.studio_browser import (
     ARTIFACTS,
-    browser,  # noqa: F401  (the module's fixtures: one Chromium, one studio)
     figure_pixels,
     framed_camera,
     newest_session,
     open_page,
-    studio,  # noqa: F401
-    wait_for,
 )
+from helpers.waiting import wait_for
 
 pytest.importorskip("viser")
 

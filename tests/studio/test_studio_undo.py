@@ -3,15 +3,9 @@ and never another user's edit."""
 
 from __future__ import annotations
 
-import os
-import sys
-
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from test_studio_editing import family  # noqa: E402
+from helpers.studio_figures import family
 
 from manikin.studio.state import StudioError  # noqa: E402
 
