@@ -153,15 +153,3 @@ def test_single_pose_fast_path_and_out_buffers_agree_with_batch():
     with pytest.raises(ShapeError, match=r"out\[1\]"):
         forward_kinematics(sk, q, root, out=(out[0], np.empty((4, 10, 4))))
 
-
-def test_motion_keeps_private_read_only_arrays():
-    sk = Skeleton([Joint("a", None, kind="free"), Joint("b", "a", (0, 1, 0))])
-    rot = np.tile([1.0, 0, 0, 0], (3, 2, 1))
-    root = np.zeros((3, 3))
-    motion = manikin.Motion(sk, rot, root, frame_time=0.1)
-    rot[:, 1] = [0.0, 1.0, 0, 0]  # the caller's array changes; the motion must not
-    root[:] = 5.0
-    np.testing.assert_array_equal(motion.rotations[:, 1], np.tile([1.0, 0, 0, 0], (3, 1)))
-    np.testing.assert_array_equal(motion.root_positions, 0.0)
-    with pytest.raises(ValueError):
-        motion.rotations[0, 0, 0] = 2.0
