@@ -1,4 +1,4 @@
-"""Studio milestone 2 without a browser: IK drag, keyframes, pose library, mirror, avatars,
+"""Editing in the studio without a browser: IK drag, keyframes, pose library, mirror, avatars,
 persistence of clips and poses, export and import."""
 
 from __future__ import annotations

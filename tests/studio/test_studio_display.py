@@ -1,5 +1,6 @@
-"""Studio 2 without a browser: bodies, framing, friendly names, angle wrapping, the natural IK
-as the drag default."""
+"""How the studio shows figures, without a browser: bodies sized from anthropometry, framing,
+friendly joint names, angles wrapped into the sliders' span; and the natural IK as the drag
+default."""
 
 from __future__ import annotations
 

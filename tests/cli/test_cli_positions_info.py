@@ -12,7 +12,7 @@ import pytest
 
 from manikin.cli import main
 
-DATA = Path(__file__).resolve().parent / "data" / "bvh"
+DATA = Path(__file__).resolve().parents[1] / "data" / "bvh"
 
 
 def run(capsys, *argv) -> tuple[int, str, str]:

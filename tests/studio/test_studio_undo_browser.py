@@ -1,4 +1,4 @@
-"""Studio 2 in a real browser: undo / redo per user with hotkeys and the buttons that say what
+"""The studio in a real browser: undo / redo per user with hotkeys and the buttons that say what
 they undo, framing beside the panel, the camera kept above the ground, bodies drawn as bodies.
 One studio and few page loads for the module (software WebGL on 2 cores is slow)."""
 

@@ -1,4 +1,4 @@
-"""Studio milestone 2 in a real browser: IK drag, the 3D menu, keyframes and playback, export and
+"""Editing in the studio in a real browser: IK drag, the 3D menu, keyframes and playback, export and
 upload, avatar claims. Assertions on server-side state and GUI values (BROWSER_TESTING.md)."""
 
 from __future__ import annotations
