@@ -1,18 +1,14 @@
-"""Studio 2 without a browser: bodies, framing, friendly names, angle wrapping, the natural IK
-as the drag default."""
+"""How the studio shows figures, without a browser: bodies sized from anthropometry, framing,
+friendly joint names, angles wrapped into the sliders' span; and the natural IK as the drag
+default."""
 
 from __future__ import annotations
 
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from studio_figures import make_dog, make_humanoid  # noqa: E402
+from helpers.studio_figures import make_dog, make_humanoid
 
 from manikin.studio import posing  # noqa: E402
 from manikin.studio.body import body_shapes  # noqa: E402
