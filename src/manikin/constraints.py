@@ -185,6 +185,81 @@ def rotations_from_coordinates(skeleton, coordinates) -> np.ndarray:
     return out.reshape(*c.shape[:-2], J, 4)
 
 
+def axis_counts(skeleton) -> np.ndarray:
+    """``(J,) int64``: how many rotational axes (joint coordinates) each joint turns about:
+    ``n_axes``, and 0 for fixed and prismatic joints."""
+    from .skeleton import cached
+
+    def build():
+        n = np.where(np.isin(np.asarray(skeleton.kinds), ("fixed", "prismatic")), 0,
+                     np.asarray(skeleton.n_axes, dtype=np.int64)).astype(np.int64)
+        n.setflags(write=False)
+        return n
+
+    return cached(skeleton, "constraints.axis_counts", build)
+
+
+def nearest_coordinates(skeleton, joints, rotations, previous=None) -> np.ndarray:
+    """Per-axis joint coordinates ``(n, 3)`` of joints ``joints (n,)`` from their local
+    ``rotations (n, 4)``, the decomposition nearest ``previous (n, 3)`` angles (default 0).
+
+    Every joint with axes (``axis_counts``; any kind, limited or not) is decomposed into
+    intrinsic angles about its ``axes`` (``_kernels.limits.euler_from_motion``, the
+    decomposition the limits use): one axis, the twist about it; two, the projection onto
+    them; three, both Euler branches, of which the one nearest ``previous`` is taken. Each angle
+    is the turn ``+ 2πk`` nearest its previous value, so a continuous motion gives continuous
+    angles. Unused slots are 0. Radians; the rotation is not limited.
+    """
+    joints = np.asarray(joints, dtype=np.int64).reshape(-1)
+    n = len(joints)
+    q = np.asarray(rotations, dtype=np.float64).reshape(n, 4)
+    prev = np.zeros((n, 3)) if previous is None else \
+        np.asarray(previous, dtype=np.float64).reshape(n, 3)
+    from .rotations.quaternion import quat_conjugate, quat_multiply
+
+    motion = quat_multiply(quat_conjugate(np.asarray(skeleton.rest_rotations)[joints]), q)
+    motion = motion / np.linalg.norm(motion, axis=-1, keepdims=True)
+    k = axis_counts(skeleton)[joints]
+    raw = np.zeros((n, 6))
+    euler = _limits().euler_from_motion
+    axes = skeleton.axes
+    for i in np.flatnonzero(k > 0):
+        m = motion[i]
+        euler(float(m[0]), float(m[1]), float(m[2]), float(m[3]), axes[joints[i]],
+              int(k[i]), raw[i])
+    used = np.arange(3)[None, :] < k[:, None]
+    two_pi = 2.0 * np.pi
+
+    def near(c):
+        c = np.where(used, c + two_pi * np.round((prev - c) / two_pi), 0.0)
+        return c, np.sum(np.where(used, c - prev, 0.0) ** 2, axis=1)
+
+    best, cost = near(raw[:, :3])
+    other, other_cost = near(raw[:, 3:])
+    take = (k == 3) & (other_cost < cost)
+    return np.where(take[:, None], other, best)
+
+
+def clamp_coordinates(skeleton, joints, coordinates) -> np.ndarray:
+    """Per-axis joint coordinates ``(n, 3)`` of joints ``joints (n,)`` moved into their
+    per-axis ranges the way every limit here is applied: on the circle
+    (``_kernels.limits.clamp_angle``: an angle inside stays, one outside goes to the bound
+    nearer along the circle, a range of 2π or more allows every angle). Unused slots become 0."""
+    joints = np.asarray(joints, dtype=np.int64).reshape(-1)
+    a = np.array(coordinates, dtype=np.float64).reshape(len(joints), 3)
+    k = axis_counts(skeleton)[joints]
+    lo = np.asarray(skeleton.lower, dtype=np.float64)[joints]
+    hi = np.asarray(skeleton.upper, dtype=np.float64)[joints]
+    used = np.arange(3)[None, :] < k[:, None]
+    a[~used] = 0.0
+    outside = used & ~((lo <= a) & (a <= hi))
+    if np.any(outside):
+        clamp = _limits().clamp_angle
+        for i, d in zip(*np.nonzero(outside), strict=True):
+            a[i, d] = clamp(float(a[i, d]), float(lo[i, d]), float(hi[i, d]))
+    return a
+
+
 def random_rotations(skeleton, n: int | None = None, seed=None) -> np.ndarray:
     """Random local rotations inside every joint's limits: ``(J, 4)``, or ``(n, J, 4)``.
 

@@ -97,7 +97,7 @@ def test_angles_wrap_into_the_sliders_span():
     from manikin.rotations.quaternion import quat_from_axis_angle
 
     q = quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), math.radians(178.0))
-    a = posing.angles_from_rotation(sk, j, q, previous=np.radians([0.0, -185.0, 0.0]))
+    a = posing.angles_from_rotations(sk, [j], q, np.radians([[0.0, -185.0, 0.0]]))[0]
     assert np.all(np.abs(a) <= math.pi + 1e-12), np.degrees(a)
 
 

@@ -17,7 +17,7 @@ from studio_figures import make_dog, make_humanoid  # noqa: E402
 
 from manikin.studio.app import add_on_ground  # noqa: E402
 from manikin.studio.exchange import export_bytes, import_upload  # noqa: E402
-from manikin.studio.ikdrag import IKDrag, to_world  # noqa: E402
+from manikin.studio.ikdrag import IKDrag  # noqa: E402
 from manikin.studio.keyframes import build_clip, mirror_names, mirror_pose  # noqa: E402
 from manikin.studio.persistence import load_project, save_project  # noqa: E402
 from manikin.studio.scene import display_points  # noqa: E402
@@ -269,16 +269,14 @@ def test_export_reads_back_and_bad_upload_changes_nothing(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".upload")]
 
 
-def test_to_world_inverts_to_figure_units():
-    from manikin.studio.ikdrag import to_figure_units
-
+def test_placement_to_world_inverts_to_figure():
     st = family()
     fig = st.figure("dog")
     p = np.array([0.1, 0.2, 0.3])
-    np.testing.assert_allclose(to_figure_units(fig, to_world(fig, p)), p, atol=1e-12)
+    np.testing.assert_allclose(fig.drawing.to_figure(fig.drawing.to_world(p)), p, atol=1e-12)
 
 
-def test_batched_angles_match_the_one_joint_decomposition():
+def test_angles_of_some_joints_match_the_whole_pose_and_rebuild_the_rotation():
     from manikin.studio import posing
 
     rng = np.random.default_rng(3)
@@ -287,9 +285,14 @@ def test_batched_angles_match_the_one_joint_decomposition():
         q = rng.normal(size=(J, 4))
         q /= np.linalg.norm(q, axis=1, keepdims=True)
         prev = rng.uniform(-4, 4, (J, 3))
-        one = np.array([posing.angles_from_rotation(sk, j, q[j], prev[j]) for j in range(J)])
+        one = np.array([posing.angles_from_rotations(sk, [j], q[j], prev[j])[0]
+                        for j in range(J)])
         both = posing.angles_from_rotations(sk, np.arange(J), q, prev)
         np.testing.assert_allclose(both, one, atol=1e-12)
         sub = np.array([1, 5, 6])
         np.testing.assert_allclose(posing.angles_from_rotations(sk, sub, q[sub], prev[sub]),
                                    one[sub], atol=1e-12)
+        for j in range(J):  # three axes: exact, whichever branch is nearest
+            if len(posing.joint_dofs(sk, j)) == 3:
+                back = posing.rotation_from_angles(sk, j, both[j])
+                assert abs(float(np.dot(back, q[j]))) > 1.0 - 1e-12, sk.names[j]

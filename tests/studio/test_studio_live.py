@@ -50,7 +50,7 @@ def tracker_world(fig, rec: TrackerRecording, i: int, names=None) -> dict:
 
 
 def joint_errors(fig, targets: dict) -> dict:
-    _, wp = fig.world()
+    wp = fig.world_pose.positions
     return {j: float(np.linalg.norm(wp[fig.skeleton.index(j)] - p)) for j, p in targets.items()}
 
 
@@ -206,7 +206,7 @@ def test_three_trackers_move_the_hands_and_head_the_pose_stays_human(state, walk
     fig = state.figure("adult")
     errors = joint_errors(fig, tracker_world(fig, walk, 54, ("head", "lhand", "rhand")))
     assert max(errors.values()) < 0.01, errors
-    _, wp = fig.world()
+    wp = fig.world_pose.positions
     sk = fig.skeleton
     head, root = wp[sk.index("skullbase")], wp[sk.index("humanoid_root")]
     ankles = wp[[sk.index("l_talocrural"), sk.index("r_talocrural")]]

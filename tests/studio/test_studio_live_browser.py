@@ -130,7 +130,7 @@ def test_a_second_browser_sees_the_avatar_driven_from_the_first(browser, studio)
         assert studio.live.received == SHOWN + 2 and studio.live.solved >= 3
         assert studio.live.solved + studio.live.coalesced == SHOWN + 2
         fig = studio.state.figure("adult")
-        _, wp = fig.world()
+        wp = fig.world_pose.positions
         head = wp[fig.skeleton.index("skullbase")]
         assert np.linalg.norm(head - rec.positions["head"][SHOWN]) < 0.01
         print(f"solved {time.time() - t0:.1f} s", file=sys.stderr)

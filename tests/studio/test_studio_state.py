@@ -41,7 +41,7 @@ def test_angles_round_trip_every_joint_kind():
         a[:n] = rng.uniform(-1.2, 1.2, n)
         a[1] = a[1] * 0.8 if n == 3 else a[1]  # keep Tait-Bryan away from gimbal lock
         q = posing.rotation_from_angles(sk, j, a)
-        back = posing.angles_from_rotation(sk, j, q, previous=a)
+        back = posing.angles_from_rotations(sk, [j], q, a)[0]
         np.testing.assert_allclose(back, a, atol=1e-9, err_msg=sk.names[j])
 
 
@@ -49,7 +49,7 @@ def test_angles_follow_previous_branch():
     sk = make_humanoid()
     j = sk.index("l_knee")  # hinge: 170° then 190° must give 190°, not -170°
     q = posing.rotation_from_angles(sk, j, [math.radians(190), 0, 0])
-    got = posing.angles_from_rotation(sk, j, q, previous=[math.radians(170), 0, 0])
+    got = posing.angles_from_rotations(sk, [j], q, [math.radians(170), 0, 0])[0]
     assert math.isclose(got[0], math.radians(190), abs_tol=1e-9)
 
 

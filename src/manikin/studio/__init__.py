@@ -10,9 +10,9 @@ import importlib
 
 _EXPORTS = {
     "Studio": "app",
-    "StudioConfigError": "app",
-    "default_family": "app",
-    "load_file_figure": "app",
+    "StudioConfigError": "figures",
+    "default_family": "figures",
+    "load_file_figure": "figures",
     "StudioState": "state",
     "Figure": "state",
     "StudioError": "state",

@@ -106,7 +106,15 @@ def _frame(direction: np.ndarray) -> np.ndarray:
 
 
 def body_shapes(skeleton) -> BodyShapes:
-    """The ellipsoids of a figure at its rest pose (see the module docstring)."""
+    """The ellipsoids of a figure at its rest pose (see the module docstring), made once per
+    skeleton (``skeleton.cached``) and shared by the figure's view, its onion skins and the IK
+    chain highlight."""
+    from ..skeleton import cached
+
+    return cached(skeleton, "studio.body.shapes", lambda: _body_shapes(skeleton))
+
+
+def _body_shapes(skeleton) -> BodyShapes:
     from ..kinematics import end_site_positions, forward_kinematics
 
     sk = skeleton

@@ -5,7 +5,7 @@ pose as one frame) written by ``manikin.io.formats.save`` (BVH, glTF / GLB, X3D,
 extension) and returned as bytes for ``client.send_file_download``.
 
 Import: an uploaded file's bytes are parsed as data by the same readers as the command line
-(``app.load_file_figure``); a file that does not parse raises a ``ManikinError`` carrying the
+(``figures.load_file_figure``); a file that does not parse raises a ``ManikinError`` carrying the
 parser's message (with the upload's name instead of the temporary path) and adds nothing.
 An uploaded glTF may reference no file (``allow_external=False``: data URIs and the GLB BIN
 chunk only), so an upload cannot read the server's disk; it is parsed once.
@@ -102,7 +102,7 @@ def import_upload(state: StudioState, filename: str, content: bytes, x: float = 
 
     Raises ``ManikinError`` (nothing added) for a file that does not parse, naming the upload.
     """
-    from .app import load_file_figure
+    from .figures import load_file_figure
 
     base = Path(str(filename)).name
     with uploaded(filename, content, workdir) as path:
@@ -121,7 +121,7 @@ def retarget_upload(state: StudioState, filename: str, content: bytes, target: s
     default) with ``manikin.retarget.retarget`` and add the result as a figure; returns
     ``(figure, note)``. Nothing is added when the file does not parse or does not map."""
     from ..retarget import retarget
-    from .app import add_scaled, read_figure_file
+    from .figures import add_scaled, read_figure_file
 
     if target not in RETARGET_TARGETS:
         raise StudioError(f"retarget onto {target!r}: choose one of "

@@ -13,13 +13,12 @@ handler the gizmo calls, so tests and scripts can drive it directly.
 from __future__ import annotations
 
 import math
-import threading
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..rotations.quaternion import quat_apply, quat_inverse
+from .gizmo import ClientGizmo, remove_quietly
 from .scene import body_instances, display_points, figure_radius
 from .state import StudioError, StudioState
 
@@ -59,39 +58,20 @@ class IKReadout:
     milliseconds: float
 
 
-def to_figure_units(fig, world_point) -> np.ndarray:
-    """A drawn world point (metres) in the figure's own frame and units."""
-    p = np.asarray(world_point, dtype=np.float64) - fig.placement
-    return quat_apply(quat_inverse(fig.display_rotation), p) / fig.display_scale
-
-
-def to_world(fig, point) -> np.ndarray:
-    """A point in the figure's units as drawn (metres)."""
-    return quat_apply(fig.display_rotation, np.asarray(point, float)) * fig.display_scale \
-        + fig.placement
-
-
-class IKDrag:
+class IKDrag(ClientGizmo):
     """The IK drag gizmo and pins of one client."""
 
     def __init__(self, client, state: StudioState, settings: IKSettings | None = None):
-        self.client = client
-        self.state = state
+        super().__init__(client, state)
         self.settings = settings or IKSettings()
         self.pins: dict[str, set[str]] = {}  # figure id -> pinned effector names
         self.last: IKReadout | None = None
         self.last_error: str | None = None
-        self._handle = None
         self._pin_handles: list = []
-        self._target: tuple[str, int] | None = None
         self._hold: dict[str, np.ndarray] | None = None
-        self._dragging = False
-        self._for: str | None = None
-        self._lock = threading.Lock()
         self.chain: list[str] = []  # the joints the current drag has turned, root first
         self._chain_handle = None
         self._start_rotations: np.ndarray | None = None
-        self._shapes: tuple | None = None  # (skeleton, body_shapes) of the last chain drawn
 
     # ---- the solve (the gizmo's server-side handler) --------------------------------------
     def drag(self, figure_id: str, joint: int | str, phase: str, target_world):
@@ -105,14 +85,14 @@ class IKDrag:
                               "position)")
         effector = sk.names[j]
         if phase == "start" or self._hold is None or self._hold.get("") != (figure_id, j):
-            _, wp = fig.world()
+            wp = fig.world_pose.positions
             hold = {}
             for name in self.pins.get(figure_id, ()):
                 if name in sk and name != effector:
                     hold[name] = wp[sk.index(name)].copy()
             self._hold = {"": (figure_id, j), **hold}
             self._start_rotations = fig.pose.rotations.copy()
-        targets = {effector: to_figure_units(fig, target_world)}
+        targets = {effector: fig.drawing.to_figure(target_world)}
         targets.update({k: v for k, v in self._hold.items() if k})
         s = self.settings
         method = s.method
@@ -122,12 +102,12 @@ class IKDrag:
             method = default_method(sk)  # "dls" where the natural solve does not apply
         t0 = time.perf_counter()
         result = self.state.solve_ik(figure_id, targets, method=method,
-                                     tolerance=s.precision / fig.display_scale,
+                                     tolerance=s.precision / fig.drawing.scale,
                                      sensitivity=s.sensitivity, base=s.base,
                                      max_iterations=s.max_iterations)
         ms = (time.perf_counter() - t0) * 1e3
-        reached = to_world(fig, result.positions[0])
-        err = float(result.position_errors[0]) * fig.display_scale
+        reached = fig.drawing.to_world(result.positions[0])
+        err = float(result.position_errors[0]) * fig.drawing.scale
         iterations = int(result.iterations)
         last = self.last
         if iterations == 0 and last is not None and last.effector == effector and \
@@ -159,9 +139,7 @@ class IKDrag:
         self.chain = [fig.skeleton.names[j] for j in moved] if fig is not None else []
         parts = np.zeros(0, dtype=int)
         if len(moved):
-            if self._shapes is None or self._shapes[0] is not fig.skeleton:
-                self._shapes = (fig.skeleton, body_shapes(fig.skeleton))
-            shapes = self._shapes[1]
+            shapes = body_shapes(fig.skeleton)
             parts = np.flatnonzero(np.isin(shapes.joint, moved))
         if not len(parts):
             if self._chain_handle is not None:
@@ -187,18 +165,14 @@ class IKDrag:
     # ---- the gizmo --------------------------------------------------------------------------
     def hide(self) -> None:
         with self._lock:
-            if self._handle is not None and self._handle.visible:
-                self._handle.visible = False
-            self._target = None
+            self._hide_handle()
             self._show_pins(None)
 
     def follow(self, force: bool = False) -> None:
         sel = self.state.selection(self.client.client_id)
         with self._lock:
             if sel is None:
-                if self._handle is not None:
-                    self._handle.visible = False
-                self._target = None
+                self._hide_handle()
                 self._show_pins(None)
                 return
             try:
@@ -209,19 +183,8 @@ class IKDrag:
             if self._dragging and not force and self._target == (sel.figure_id, sel.joint):
                 return  # the user holds the target: do not fight the pointer
             jp, _, _ = display_points(fig)
-            if self._handle is None or self._for != fig.id:
-                if self._handle is not None:
-                    self._handle.remove()
-                self._handle = self.client.scene.add_transform_controls(
-                    "/manikin_ik_target", scale=IK_GIZMO_PX, fixed=True,
-                    disable_rotations=True, depth_test=False, line_width=3.0,
-                    position=jp[sel.joint])
-                self._handle.on_update(self._on_update)
-                self._for = fig.id
-            else:
-                self._handle.position = jp[sel.joint]
-                if not self._handle.visible:
-                    self._handle.visible = True
+            self._show_controls(fig.id, jp[sel.joint], name="/manikin_ik_target",
+                                scale=IK_GIZMO_PX, disable_rotations=True)
             self._target = (sel.figure_id, sel.joint)
 
     def _show_pins(self, fig) -> None:  # caller holds the lock
@@ -248,12 +211,11 @@ class IKDrag:
         fid, j = self._target
         cid = self.client.client_id
         if event.phase == "start":
-            self._dragging = True
             try:
                 fig = self.state.figure(fid)
-                self.state.begin_step(cid, f"IK drag {fig.skeleton.names[j]} of {fig.name}")
+                self._drag_started(f"IK drag {fig.skeleton.names[j]} of {fig.name}")
             except StudioError:
-                pass
+                self._dragging = True
         try:
             with self.state.acting(cid):
                 # a copy: viser changes the handle's array in place afterwards
@@ -265,17 +227,11 @@ class IKDrag:
         except StudioError:
             self.show_chain(None)
         if event.phase == "end":
-            self._dragging = False
-            self.state.end_step(cid)
-            self.follow(force=True)
+            self._drag_ended()
 
     def remove(self) -> None:
         with self._lock:
-            for h in [self._handle, self._chain_handle, *self._pin_handles]:
-                if h is not None:
-                    try:
-                        h.remove()
-                    except Exception:  # the client may already be gone
-                        pass
-            self._handle = self._chain_handle = None
+            remove_quietly(self._chain_handle, *self._pin_handles)
+            self._chain_handle = None
             self._pin_handles = []
+        super().remove()

@@ -11,11 +11,10 @@ gizmo's arrows also move the figure.
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
 from ..rotations.quaternion import quat_apply, quat_inverse, quat_multiply
+from .gizmo import ClientGizmo, remove_quietly
 from .scene import display_points, figure_radius
 from .state import StudioError, StudioState
 
@@ -23,37 +22,22 @@ from .state import StudioError, StudioState
 def _parent_world(fig, j: int, world_rotations: np.ndarray) -> np.ndarray:
     """Drawn world rotation of joint ``j``'s parent frame (the display turn for the root)."""
     p = int(fig.skeleton.parents[j])
-    return fig.display_rotation if p < 0 else world_rotations[p]
+    return fig.drawing.rotation if p < 0 else world_rotations[p]
 
 
-class JointGizmo:
+class JointGizmo(ClientGizmo):
     """The rotation gizmo of one client. ``follow()`` moves it to the current selection."""
 
     def __init__(self, client, state: StudioState, limits=lambda: True):
-        self.client = client
-        self.state = state
+        super().__init__(client, state)
         self.limits = limits
-        self._handle = None
-        self._target: tuple[str, int] | None = None
-        self._dragging = False
-        self._movable: bool | None = None
-        self._scale_for: str | None = None
-        self._lock = threading.Lock()
-
-    def hide(self) -> None:
-        with self._lock:
-            if self._handle is not None and self._handle.visible:
-                self._handle.visible = False
-            self._target = None
 
     def follow(self, force: bool = False) -> None:
         """Place the gizmo on this client's selected joint (or hide it)."""
         sel = self.state.selection(self.client.client_id)
         with self._lock:
             if sel is None:
-                if self._handle is not None:
-                    self._handle.visible = False
-                self._target = None
+                self._hide_handle()
                 return
             if self._dragging and not force and self._target == (sel.figure_id, sel.joint):
                 return  # the user is turning it: do not fight the pointer
@@ -63,24 +47,11 @@ class JointGizmo:
                 return
             jp, _, wr = display_points(fig)
             j = sel.joint
-            target = (sel.figure_id, j)
             movable = fig.skeleton.kinds[j] == "free" or j == 0
-            if self._handle is None or self._target is None or (
-                    self._movable != movable or self._scale_for != fig.id):
-                if self._handle is not None:
-                    self._handle.remove()
-                self._handle = self.client.scene.add_transform_controls(
-                    "/manikin_gizmo", scale=GIZMO_PX, fixed=True, disable_sliders=True,
-                    disable_axes=not movable, depth_test=False, line_width=3.0,
-                    wxyz=wr[j], position=jp[j])
-                self._handle.on_update(self._on_update)
-                self._movable = movable
-                self._scale_for = fig.id
-            else:
-                self._handle.wxyz = wr[j]
-                self._handle.position = jp[j]
-                self._handle.visible = True
-            self._target = target
+            self._show_controls((movable, fig.id), jp[j], wr[j], renew=self._target is None,
+                                name="/manikin_gizmo", scale=GIZMO_PX, disable_sliders=True,
+                                disable_axes=not movable)
+            self._target = (sel.figure_id, j)
 
     async def _on_update(self, event) -> None:
         if event.client is None or self._target is None:
@@ -92,9 +63,7 @@ class JointGizmo:
         except StudioError:
             return
         if phase == "start":
-            self._dragging = True
-            self.state.begin_step(self.client.client_id,
-                                  f"rotate {fig.skeleton.names[j]} of {fig.name}")
+            self._drag_started(f"rotate {fig.skeleton.names[j]} of {fig.name}")
         handle = event.target
         _, _, wr = display_points(fig)
         parent = _parent_world(fig, j, wr)
@@ -103,9 +72,7 @@ class JointGizmo:
             with self.state.acting(self.client.client_id):
                 applied = self.state.set_joint_rotation(fid, j, local, limits=self.limits())
                 if j == 0:
-                    moved = np.asarray(handle.position, float) - fig.placement
-                    root = quat_apply(quat_inverse(fig.display_rotation),
-                                      moved) / fig.display_scale
+                    root = fig.drawing.to_figure(np.asarray(handle.position, float))
                     if not np.allclose(root, fig.pose.root_position, atol=1e-9):
                         self.state.set_root_position(fid, root)
         except StudioError:  # someone else's avatar: snap back to the pose kept
@@ -114,18 +81,7 @@ class JointGizmo:
         if abs(float(np.dot(world, np.asarray(handle.wxyz, float)))) < 1.0 - 1e-9:
             handle.wxyz = world  # the limits changed it: show the pose the server kept
         if phase == "end":
-            self._dragging = False
-            self.state.end_step(self.client.client_id)
-            self.follow(force=True)
-
-    def remove(self) -> None:
-        with self._lock:
-            if self._handle is not None:
-                try:
-                    self._handle.remove()
-                except Exception:  # the client may already be gone
-                    pass
-            self._handle = None
+            self._drag_ended()
 
 
 # ---- CylinderSensor rings -------------------------------------------------------------------
@@ -209,26 +165,19 @@ def screen_radius(client, point, pixels: float, view_height: float = 800.0) -> f
     return max(dist, 0.05) * 2.0 * math.tan(fov / 2.0) * pixels / view_height
 
 
-class JointRings:
+class JointRings(ClientGizmo):
     """One ring per DOF of the selected joint (client-scoped). Dragging ring k turns DOF k
     about its axis by the angle the pointer sweeps around the joint, within the limits."""
 
     def __init__(self, client, state: StudioState, limits=lambda: True):
-        self.client = client
-        self.state = state
+        super().__init__(client, state)
         self.limits = limits
         self.handles: list = []
-        self._key = None
         self._drag: dict | None = None
         self.radius = 0.1
-        self._lock = threading.Lock()
 
     def _clear(self) -> None:
-        for h in self.handles:
-            try:
-                h.remove()
-            except Exception:  # the client may already be gone
-                pass
+        remove_quietly(*self.handles)
         self.handles = []
         self._key = None
 
@@ -236,7 +185,10 @@ class JointRings:
         with self._lock:
             self._clear()
 
-    def follow(self) -> None:
+    def remove(self) -> None:
+        self.hide()
+
+    def follow(self, force: bool = False) -> None:
         from . import posing
 
         sel = self.state.selection(self.client.client_id)
@@ -401,17 +353,13 @@ class BallDrag:
         return applied
 
 
-class SelectionMarker:
+class SelectionMarker(ClientGizmo):
     """A translucent yellow sphere around this client's selected joint (client-scoped)."""
 
     COLOR = (255, 200, 0)
 
     def __init__(self, client, state: StudioState):
-        self.client = client
-        self.state = state
-        self._handle = None
-        self._for: str | None = None
-        self._lock = threading.Lock()
+        super().__init__(client, state)
         self._labels: dict = {}  # joint index -> label handle (the selected joint, neighbours)
 
     def _show_labels(self, fig, j: int, jp) -> None:  # caller holds the lock
@@ -437,14 +385,10 @@ class SelectionMarker:
                 h.position = jp[k]
 
     def _clear_labels(self) -> None:
-        for h in self._labels.values():
-            try:
-                h.remove()
-            except Exception:  # the client may already be gone
-                pass
+        remove_quietly(*self._labels.values())
         self._labels = {}
 
-    def follow(self) -> None:
+    def follow(self, force: bool = False) -> None:
         sel = self.state.selection(self.client.client_id)
         with self._lock:
             if sel is None:
@@ -458,14 +402,14 @@ class SelectionMarker:
                 return
             jp, _, _ = display_points(fig)
             self._show_labels(fig, sel.joint, jp)
-            if self._handle is None or self._for != fig.id:
+            if self._handle is None or self._key != fig.id:
                 if self._handle is not None:
                     self._handle.remove()
                 self._handle = self.client.scene.add_icosphere(
                     "/manikin_selected", radius=1.9 * figure_radius(fig), color=self.COLOR,
                     opacity=0.45, cast_shadow=False, receive_shadow=False,
                     position=jp[sel.joint])
-                self._for = fig.id
+                self._key = fig.id
             else:
                 self._handle.position = jp[sel.joint]
                 if not self._handle.visible:
@@ -474,9 +418,4 @@ class SelectionMarker:
     def remove(self) -> None:
         with self._lock:
             self._clear_labels()
-            if self._handle is not None:
-                try:
-                    self._handle.remove()
-                except Exception:  # the client may already be gone
-                    pass
-                self._handle = None
+        super().remove()

@@ -198,19 +198,19 @@ def parse_message(raw) -> dict:
 # ---- the tracker frame -> the figure's own frame -------------------------------------------
 def tracker_targets(fig, positions: dict, orientations: dict) -> dict:
     """``{joint: Target}`` in ``fig``'s own units and frame from tracker points relative to its
-    spot (``Figure.placement``; undoing ``display_rotation`` and ``display_scale``)."""
+    spot (``Figure.placement``): ``Figure.drawing`` undone but for its offset."""
     from ..ik.targets import Target
-    from ..rotations.quaternion import quat_apply, quat_conjugate, quat_multiply
+    from .drawing import Placement
 
-    inv = quat_conjugate(np.asarray(fig.display_rotation, dtype=np.float64))
+    here = Placement(fig.drawing.scale, fig.drawing.rotation)  # points are from the spot
     out = {}
     for name in TRACKERS:  # one order whatever the sender's: the solver's chains are cached
         if name not in positions:
             continue
         p, q = positions[name], orientations.get(name)
         out[TRACKERS[name]] = Target(
-            position=quat_apply(inv, p) / fig.display_scale,
-            orientation=None if q is None else quat_multiply(inv, q))
+            position=here.to_figure(p),
+            orientation=None if q is None else here.turn_to_figure(q))
     return out
 
 
@@ -331,7 +331,7 @@ class LiveDriver:
         t1 = _time.perf_counter()
         self.state.set_pose(frame.figure, result.pose)
         done = _time.perf_counter()
-        err = float(np.max(result.position_errors)) * fig.display_scale
+        err = float(np.max(result.position_errors)) * fig.drawing.scale
         with self._cond:
             self.solved += 1
             self._status[frame.figure] = LiveStatus(frame.time, done - frame.received, t1 - t0,

@@ -4,7 +4,9 @@ A joint's local rotation is ``rest * R(a_0, angle_0) * R(a_1, angle_1) * ...`` (
 order of the skeleton's ``axes``; see ``manikin.skeleton``). The studio keeps these angles next to
 each pose so that a slider never jumps to another Euler branch; rotations that arrive from
 elsewhere (the gizmo, a clip, a saved project) are decomposed into the angles closest to the
-previous ones.
+previous ones. The decomposition and the limits are ``manikin.constraints``' (one
+joint-coordinate engine for the studio, the IK solvers and the limits): angles are clamped on
+the circle, as ``constraints.project_rotations`` does.
 
 Pure functions over one joint; radians throughout (degrees only in the panel).
 """
@@ -67,18 +69,11 @@ def rotation_from_angles(skeleton: Skeleton, j: int, angles) -> np.ndarray:
 
 
 def clamp_angles(skeleton: Skeleton, j: int, angles) -> np.ndarray:
-    """``angles (3,)`` with each DOF clipped to the joint's per-axis limits."""
-    a = np.array(angles, dtype=np.float64)
-    n = int(skeleton.n_axes[j])
-    if n:
-        a[:n] = np.clip(a[:n], skeleton.lower[j, :n], skeleton.upper[j, :n])
-    a[n:] = 0.0
-    return a
+    """``angles (3,)`` with each DOF moved into the joint's per-axis limits on the circle
+    (``constraints.clamp_coordinates``); unused slots 0."""
+    from ..constraints import clamp_coordinates
 
-
-def _closest_turn(angle: float, previous: float) -> float:
-    """``angle + 2πk`` closest to ``previous``."""
-    return angle + 2.0 * math.pi * round((previous - angle) / (2.0 * math.pi))
+    return clamp_coordinates(skeleton, [j], np.asarray(angles, dtype=np.float64)[None])[0]
 
 
 def wrap_angles(skeleton: Skeleton, joints, angles) -> np.ndarray:
@@ -95,45 +90,6 @@ def wrap_angles(skeleton: Skeleton, joints, angles) -> np.ndarray:
     return np.where(wide, a, wrapped)
 
 
-def angles_from_rotation(skeleton: Skeleton, j: int, rotation, previous=None) -> np.ndarray:
-    """DOF angles ``(3,)`` of joint ``j`` whose rotation is closest to ``rotation (4,)``.
-
-    Exact for ball joints (any rotation has Euler angles); for hinge and universal joints the
-    motion is projected onto the joint's axes (the off-axis part is dropped). Among equivalent
-    solutions the one nearest ``previous`` (angles, default zeros) is returned.
-    """
-    from ..rotations.euler import euler_from_quat
-
-    dofs = joint_dofs(skeleton, j)
-    prev = np.zeros(3) if previous is None else np.asarray(previous, dtype=np.float64)
-    out = np.zeros(3)
-    if not dofs:
-        return out
-    motion = quat_multiply(quat_inverse(skeleton.rest_rotations[j]), np.asarray(rotation, float))
-    motion = quat_normalize(motion)
-    if len(dofs) == 1:
-        axis = np.array(dofs[0].axis)
-        angle = 2.0 * math.atan2(float(np.dot(motion[1:], axis)), float(motion[0]))
-        out[0] = _closest_turn(angle, prev[0])
-        return wrap_angles(skeleton, [j], out[None])[0]
-    letters = "".join(d.label for d in dofs)
-    if len(letters) != len(dofs):  # cannot happen: multi-axis joints use axis letters
-        raise ValueError(f"joint {skeleton.names[j]!r}: axes {letters!r} are not axis letters")
-    seq = letters if len(dofs) == 3 else letters + ({"X", "Y", "Z"} - set(letters)).pop()
-    a = euler_from_quat(motion, seq)
-    candidates = [a]
-    if len(dofs) == 3:  # Tait-Bryan: the other branch (a + π, π - b, c + π)
-        candidates.append(np.array([a[0] + math.pi, math.pi - a[1], a[2] + math.pi]))
-    best, best_cost = None, math.inf
-    for c in candidates:
-        c = np.array([_closest_turn(float(c[k]), prev[k]) for k in range(3)])
-        c[len(dofs):] = 0.0
-        cost = float(np.sum((c - prev) ** 2))
-        if cost < best_cost:
-            best, best_cost = c, cost
-    return wrap_angles(skeleton, [j], best[None])[0]
-
-
 def _turn_between(a, b) -> np.ndarray:
     """Rotation vector ``(3,)`` (radians) of ``inverse(a) * b``: the turn from ``a`` to ``b``
     in ``a``'s frame, the short way."""
@@ -146,8 +102,6 @@ def _local_angles(skeleton: Skeleton, j: int, rotation, start, iterations: int =
     limits: damped least squares on the joint's own angle -> rotation map, so near a gimbal
     lock the angles do not leap (an Euler decomposition there swings two angles by up to π)."""
     n = len(joint_dofs(skeleton, j))
-    lo = np.asarray(skeleton.lower[j, :n], dtype=np.float64)
-    hi = np.asarray(skeleton.upper[j, :n], dtype=np.float64)
     a = np.array(start, dtype=np.float64)
     h = 1e-6
     for _ in range(iterations):
@@ -161,7 +115,8 @@ def _local_angles(skeleton: Skeleton, j: int, rotation, start, iterations: int =
             b[k] += h
             jac[:, k] = _turn_between(q, rotation_from_angles(skeleton, j, b)) / h
         step = jac.T @ np.linalg.solve(jac @ jac.T + damping ** 2 * np.eye(3), e)
-        a[:n] = np.clip(a[:n] + step, lo, hi)
+        a[:n] += step
+        a = clamp_angles(skeleton, j, a)
     return a
 
 
@@ -173,7 +128,7 @@ def angles_toward(skeleton: Skeleton, j: int, rotation, previous, limits: bool =
     tried and the one nearest the rotation asked for (then nearest the previous rotation)
     wins: near a gimbal lock the clipped decomposition can land far from both, which showed
     as a shoulder jumping to its limits and back on one update."""
-    exact = angles_from_rotation(skeleton, j, rotation, previous)
+    exact = angles_from_rotations(skeleton, [j], rotation, previous)[0]
     if not limits or len(joint_dofs(skeleton, j)) < 2:
         return clamp_angles(skeleton, j, exact) if limits else exact
     q = np.asarray(rotation, dtype=np.float64)
@@ -196,64 +151,13 @@ def all_angles(skeleton: Skeleton, rotations, previous=None) -> np.ndarray:
     return angles_from_rotations(skeleton, np.arange(J), rotations, prev)
 
 
-def _signature(skeleton: Skeleton, j: int) -> tuple:
-    return cached(skeleton, "studio.posing.signatures", lambda: tuple(
-        tuple(d.label for d in joint_dofs(skeleton, k))
-        + tuple(tuple(d.axis) for d in joint_dofs(skeleton, k)[:1])
-        for k in range(len(skeleton.names))))[j]
-
-
 def angles_from_rotations(skeleton: Skeleton, joints, rotations, previous) -> np.ndarray:
-    """``angles_from_rotation`` for several joints at once: ``joints (n,)``, their local
-    ``rotations (n, 4)`` and ``previous (n, 3)`` angles -> ``(n, 3)``. Joints with the same DOF
-    axes are decomposed together (one batched Euler conversion), with the same results as the
-    one-joint function."""
-    from ..rotations.euler import euler_from_quat
-    from ..rotations.quaternion import quat_inverse as _inv
+    """DOF angles ``(n, 3)`` of ``joints (n,)`` whose rotations are their local ``rotations
+    (n, 4)``, nearest the ``previous (n, 3)`` angles (``constraints.nearest_coordinates``:
+    exact for ball joints, the motion projected onto the axes of hinge and universal joints),
+    then wrapped into the sliders' span (``wrap_angles``)."""
+    from ..constraints import nearest_coordinates
 
-    joints = np.asarray(joints, dtype=np.int64)
-    rotations = np.asarray(rotations, dtype=np.float64).reshape(len(joints), 4)
-    prev = np.asarray(previous, dtype=np.float64).reshape(len(joints), 3)
-    out = np.zeros((len(joints), 3))
-    groups: dict[tuple, list[int]] = {}
-    for i, j in enumerate(joints):
-        groups.setdefault(_signature(skeleton, int(j)), []).append(i)
-    two_pi = 2.0 * math.pi
-    for rows in groups.values():
-        rows = np.asarray(rows)
-        dofs = joint_dofs(skeleton, int(joints[rows[0]]))
-        if not dofs:
-            continue
-        letters = "".join(d.label for d in dofs)
-        if len(letters) != len(dofs) and len(dofs) > 1:  # not axis letters: one by one
-            for i in rows:
-                out[i] = angles_from_rotation(skeleton, int(joints[i]), rotations[i], prev[i])
-            continue
-        rest = np.asarray(skeleton.rest_rotations)[joints[rows]]
-        motion = quat_multiply(_inv(rest), rotations[rows])
-        motion = motion / np.linalg.norm(motion, axis=-1, keepdims=True)
-        p = prev[rows]
-        if len(dofs) == 1:
-            axis = np.array(dofs[0].axis)
-            angle = 2.0 * np.arctan2(motion[:, 1:] @ axis, motion[:, 0])
-            out[rows, 0] = angle + two_pi * np.round((p[:, 0] - angle) / two_pi)
-            continue
-        seq = letters if len(dofs) == 3 else letters + ({"X", "Y", "Z"} - set(letters)).pop()
-        a = np.asarray(euler_from_quat(motion, seq)).reshape(len(rows), 3)
-        cands = [a]
-        if len(dofs) == 3:
-            cands.append(np.stack([a[:, 0] + math.pi, math.pi - a[:, 1], a[:, 2] + math.pi], 1))
-        best = None
-        best_cost = None
-        for c in cands:
-            c = c + two_pi * np.round((p - c) / two_pi)
-            c[:, len(dofs):] = 0.0
-            cost = np.sum((c - p) ** 2, axis=1)
-            if best is None:
-                best, best_cost = c, cost
-            else:
-                take = cost < best_cost
-                best = np.where(take[:, None], c, best)
-                best_cost = np.where(take, cost, best_cost)
-        out[rows] = best
+    joints = np.asarray(joints, dtype=np.int64).reshape(-1)
+    out = nearest_coordinates(skeleton, joints, rotations, previous)
     return wrap_angles(skeleton, joints, out)

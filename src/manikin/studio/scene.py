@@ -94,31 +94,14 @@ def quat_from_z_to(d: np.ndarray) -> np.ndarray:
 
 def display_points(figure: Figure):
     """Drawn world positions (metres) of the joints ``(J, 3)`` and end sites ``(E, 3)``, and
-    the joints' drawn world rotations ``(J, 4)`` (``display_rotation`` included); read-only,
-    computed once per figure (``Figure.cached``)."""
-    return figure.cached("display", lambda: _display_points(figure))
-
-
-def _display_points(figure: Figure):
-    from ..kinematics import end_site_positions
-
-    wr, wp = figure.world()
-    if len(figure.skeleton.end_site_names):
-        ep = end_site_positions(figure.skeleton, wr, wp)
-    else:
-        ep = np.zeros((0, 3))
-    from ..rotations.quaternion import quat_apply, quat_multiply
-
-    s, off, d = figure.display_scale, figure.placement, figure.display_rotation
-    if d[0] < 1.0 - 1e-15:
-        wp, wr = quat_apply(d, wp), quat_multiply(d, wr)
-        ep = quat_apply(d, ep) if len(ep) else ep
-    return wp * s + off, ep * s + off, wr
+    the joints' drawn world rotations ``(J, 4)`` (the display turn included): read-only, from
+    the figure's ``world_pose`` (computed once per edit)."""
+    return figure.world_pose.drawn()
 
 
 def figure_radius(figure: Figure) -> float:
     """Joint sphere radius (metres) for a figure: a fixed fraction of its drawn height."""
-    h = figure.skeleton.height() * figure.display_scale
+    h = figure.skeleton.height() * figure.drawing.scale
     return float(np.clip(0.018 * max(h, 0.3), 0.008, 0.05))
 
 
@@ -146,7 +129,7 @@ def body_instances(figure: Figure, shapes, points=None):
     from ..rotations.quaternion import quat_apply, quat_multiply
 
     jp, _, wr = display_points(figure) if points is None else points
-    s = figure.display_scale
+    s = figure.drawing.scale
     r = wr[shapes.joint]
     pos = jp[shapes.joint] + quat_apply(r, shapes.offset * s)
     return (quat_multiply(r, shapes.rotation).astype(np.float32), pos.astype(np.float32),

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import functools
 import re
 import threading
 from collections.abc import Callable
@@ -27,6 +28,7 @@ from ..errors import ManikinError, ShapeError
 from ..motion import Motion
 from ..skeleton import Pose, Skeleton
 from . import posing
+from .drawing import Placement, WorldPose
 from .history import History, HistoryConflict, revert_figure, unchanged
 
 #: figure colours, in the order figures are added (adult, child, dog, then files)
@@ -57,7 +59,8 @@ class Figure:
     color: RGB 0-255. placement: ``(3,)`` world offset (metres) added after ``display_scale``.
     display_scale: figure units -> metres for drawing (1 for metric figures).
     display_rotation: wxyz turn applied for drawing (a +Z-up URDF robot is stood up in +Y).
-    Drawn world point = placement + display_rotation * (display_scale * figure point).
+    Drawn world point = placement + display_rotation * (display_scale * figure point): the
+    three together are ``drawing`` (a ``drawing.Placement``, the one conversion to use).
     clip: the figure's animation, if any; frame: the clip frame last applied.
     source: how the figure was made (``{"model": "humanoid", ...}`` or ``{"file": path}``).
     keys: the studio's keyframes (``keyframes.Key``, sorted by time); interpolation: their
@@ -83,28 +86,18 @@ class Figure:
     time: float = 0.0
     duration: float = 2.0
 
-    def world(self):
-        """``(world_rotations (J, 4), world_positions (J, 3))`` in the figure's units
-        (read-only arrays). A figure never changes (an edit makes a new one), so its FK is
-        computed once, on first use, and shared by the render pass and every client."""
-        return self.cached("world", self._forward_kinematics)
+    @functools.cached_property
+    def drawing(self) -> Placement:
+        """Where the figure is drawn: ``placement``, ``display_scale`` and ``display_rotation``
+        as one ``drawing.Placement`` (figure units <-> drawn world)."""
+        return Placement(self.display_scale, self.display_rotation, self.placement)
 
-    def _forward_kinematics(self):
-        from ..kinematics import forward_kinematics
-
-        p = self.pose
-        return forward_kinematics(self.skeleton, p.rotations, p.root_position, p.translations)
-
-    def cached(self, key: str, compute):
-        """``compute()`` once per figure (its arrays made read-only), then the stored value."""
-        store = self.__dict__.setdefault("_cache", {})
-        if key not in store:
-            value = compute()
-            for a in value if isinstance(value, tuple) else (value,):
-                if isinstance(a, np.ndarray):
-                    a.flags.writeable = False
-            store[key] = value
-        return store[key]
+    @functools.cached_property
+    def world_pose(self) -> WorldPose:
+        """The pose in the world, in the figure's units and as drawn (``drawing.WorldPose``).
+        A figure never changes (an edit makes a new one), so its FK runs once, on first use,
+        and is shared by the render pass and every client."""
+        return WorldPose.of(self.skeleton, self.pose, self.drawing)
 
 
 @dataclass(frozen=True)
@@ -487,7 +480,7 @@ class StudioState:
         projected = np.asarray(project_rotations(sk, rot)[0])[j]
         if abs(float(np.dot(projected, rot[j]))) > 1.0 - 1e-12:
             return angles  # already inside: keep the exact values
-        return posing.angles_from_rotation(sk, j, projected, angles)
+        return posing.angles_from_rotations(sk, [j], projected, angles)[0]
 
     def set_dof(self, figure_id: str, joint: int | str, dof: int, value: float, *,
                 limits: bool = True) -> float:

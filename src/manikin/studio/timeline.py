@@ -231,17 +231,10 @@ class OnionSkins:
     def __init__(self, scene):
         self.scene = scene
         self.nodes: dict[tuple[str, str], tuple] = {}  # (figure, which) -> (handle, sig)
-        self._shapes: dict[int, tuple] = {}  # id(skeleton) -> (skeleton, body shapes)
-
-    def shapes(self, skeleton):
-        from .body import body_shapes
-
-        got = self._shapes.get(id(skeleton))
-        if got is None or got[0] is not skeleton:
-            got = self._shapes[id(skeleton)] = (skeleton, body_shapes(skeleton))
-        return got[1]
 
     def update(self, state, figures: dict) -> None:
+        from .body import body_shapes
+
         want = {}
         for fid, fig in figures.items():
             if fig.keys and state.onion(fid):
@@ -257,7 +250,7 @@ class OnionSkins:
             if node is not None and node[1][0] is sig[0] and node[1][1] is sig[1] \
                     and node[1][2:] == sig[2:]:
                 continue
-            shapes = self.shapes(fig.skeleton)
+            shapes = body_shapes(fig.skeleton)
             bp, bq, bs = ghost_geometry(fig, key, shapes)
             if node is not None and node[1][1] is fig.skeleton:
                 handle = node[0]
