@@ -1,17 +1,16 @@
 """The base of one client's manipulators (the rotation gizmo, the IK target, the rings, the
 selection marker): client-scoped scene handles placed on the client's selection.
 
-``ClientGizmo`` owns what they share: the client and state, one lock, the selected figure, a
-viser transform control made once and then only moved (made again when what it is for
-changes), the undo step a drag opens and closes, and removing handles of a client that may
-already be gone.
+``ClientGizmo`` owns what they share: the client and state, one lock, a viser transform control
+made once and then only moved (made again when what it is for changes), the undo step a drag
+opens and closes, and removing handles of a client that may already be gone.
 """
 
 from __future__ import annotations
 
 import threading
 
-from .state import StudioError, StudioState
+from .state import StudioState
 
 
 def remove_quietly(*handles) -> None:
@@ -36,16 +35,6 @@ class ClientGizmo:
         self._target: tuple[str, int] | None = None  # (figure id, joint) it sits on
         self._dragging = False
         self._lock = threading.Lock()
-
-    def selected(self):
-        """``(selection, figure)`` of this client, or ``(None, None)``."""
-        sel = self.state.selection(self.client.client_id)
-        if sel is None:
-            return None, None
-        try:
-            return sel, self.state.figure(sel.figure_id)
-        except StudioError:
-            return None, None
 
     def _show_controls(self, key, position, wxyz=None, renew: bool = False, **options):
         """Show the client's transform control at ``position`` (and ``wxyz``): made anew (with
