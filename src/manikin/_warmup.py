@@ -63,6 +63,10 @@ def compile_kernels(verbose: bool = False) -> float:
         manikin.solve_ik(sk, pose, target, method=method, max_iterations=3, restarts=1)
         step(f"inverse kinematics: {method}")
     manikin.constraints.project_rotations(sk, np.tile(pose.rotations, (2, 1, 1)))
+    # the joint coordinates the studio's sliders use (the kernels called one joint at a time)
+    joints = np.arange(len(sk.names))
+    manikin.constraints.nearest_coordinates(sk, joints, pose.rotations)
+    manikin.constraints.clamp_coordinates(sk, joints, np.full((len(joints), 3), 7.0))
     times = np.array([0.0, 0.5, 1.0, 1.5])
     keys = rotations.quat_normalize(np.random.default_rng(1).normal(size=(4, 4)))
     for method in animation.ROTATION_METHODS:
