@@ -98,25 +98,36 @@ def posture_step(S, A, WQ, ref, gain, upright, active, z):  # pragma: no cover -
 
 
 @nb.njit(cache=True)
-def weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r):  # pragma: no cover
-    """``delta = z + W Jᵀ (J W Jᵀ + λ² I)⁻¹ (e − J z)`` over the active DOFs."""
+def weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r, rows):  # pragma: no cover
+    """``delta = z + W Jᵀ (J W Jᵀ + λ² I)⁻¹ (e − J z)`` over the active DOFs. ``J W Jᵀ`` is
+    summed DOF by DOF over the rows each DOF moves (``rows (m,)``: scratch), so the zero
+    blocks of a tree's Jacobian (a leg's DOF and an arm's task) cost nothing."""
     m, n = Jm.shape
     for a in range(m):
-        s = ev[a]
-        for d in range(n):
-            if active[d]:
-                s -= Jm[a, d] * z[d]
-        r[a] = s
-    for a in range(m):
+        r[a] = ev[a]
         for b in range(a + 1):
-            s = 0.0
-            for d in range(n):
-                if active[d]:
-                    s += Jm[a, d] * winv[d] * Jm[b, d]
-            M[a, b] = s
-            M[b, a] = s
+            M[a, b] = 0.0
+    for d in range(n):
+        if not active[d]:
+            continue
+        zd = z[d]
+        k = 0
+        for a in range(m):
+            v = Jm[a, d]
+            if v != 0.0:
+                rows[k] = a
+                k += 1
+                r[a] -= v * zd
+        w = winv[d]
+        for i in range(k):
+            a = rows[i]
+            va = w * Jm[a, d]
+            for q in range(i + 1):
+                b = rows[q]
+                M[a, b] += va * Jm[b, d]
+    for a in range(m):
         M[a, a] += lam2
-    # Cholesky (M overwritten), then y = M⁻¹ r
+    # Cholesky of the lower triangle (M overwritten), then y = M⁻¹ r
     for i in range(m):
         s = M[i, i]
         for p in range(i):
@@ -178,6 +189,7 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
     M = np.empty((m, m))
     y = np.empty(m)
     r = np.empty(m)
+    rows = np.empty(m, np.int64)
     z = np.empty(n)
     delta = np.empty(n)
     work = np.empty(6)
@@ -207,7 +219,7 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
         share = pscale * _POSTURE_ERROR / (_POSTURE_ERROR + E)
         for _ in range(3):
             posture_step(S, A, WQ, ref, gain * share, upright * share, active, z)
-            weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r)
+            weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r, rows)
             again = False
             for d in range(n):
                 if active[d] and locked(d, S, A, delta[d]):
@@ -260,22 +272,53 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
 
 
 @nb.njit(cache=True)
-def natural_all(sf, si, tf, ti, off, Q, A, root, fparams, max_iter, winv, prior, limbs,
-                limb_targets, limb_poles, limb_use_pole, pos_err, ori_err, positions, at_limit):
+def natural_all(sf, si, tf, ti, off, Q, A, root, fparams, iparams, winv, prior, limbs,
+                limb_info, limb_dir, pins, pos_err, ori_err, positions, at_limit):
     # pragma: no cover - compiled
     """The natural solve after argument checks, in one call. ``fparams``: ``tolerance,
-    orientation tolerance, step, posture gain, upright gain, limit margin, prior weight``.
-    The posture reference of each Euler DOF is its start value moved a share ``prior weight``
-    toward ``prior (n,)`` (NaN: the start value; inf: no posture term). Returns
-    ``(status, iterations, converged)``; status < 0: a bad pose (as ``_kernels.check_pose``).
-    ``limbs (L, 3)``: two-bone chains solved first toward ``limb_targets (L, 3)`` (poles
-    ``limb_poles (L, 3)`` where ``limb_use_pole``), after the posture reference is taken from
-    the start pose."""
+    orientation tolerance, step, posture gain, upright gain, limit margin, prior weight, heading
+    threshold``; ``iparams``: ``max iterations, 1 to place the root`` and the placement's
+    indices (``place_root``). The posture
+    reference of each Euler DOF is its start value moved a share ``prior weight`` toward
+    ``prior (n,)`` (NaN: the start value; inf: no posture term). Returns ``(status,
+    iterations, converged)``; status < 0: a bad pose (as ``_kernels.check_pose``).
+
+    Before the solve: the pins ``pins (P, 2)`` (target index, joint) take the start pose's
+    world position and orientation of their joint; the root is placed (``place_root``); the
+    two-bone limbs ``limbs (L, 3)`` (upper, middle, end joint) are solved toward their
+    targets (``limb_info (L, 4)``: target index, 0 arm / 1 leg, 1 the target's pole / 2 a
+    natural one, the trunk joint; ``limb_dir (L, 3)``: the natural elbow direction in the
+    trunk's frame), after the posture reference is taken from the start pose."""
     S = unpack_static(sf, si)
     T = unpack_targets(tf, ti)
     status = check_pose(Q, root, off)
     if status < 0:
         return status, 0, False
+    J = Q.shape[0]
+    for j in range(J):
+        nq = math.sqrt(Q[j, 0] ** 2 + Q[j, 1] ** 2 + Q[j, 2] ** 2 + Q[j, 3] ** 2)
+        for c in range(4):
+            Q[j, c] /= nq
+    WQ = np.empty((J, 4))
+    WP = np.empty((J, 3))
+    if pins.shape[0]:
+        fk(S[0], off, Q, root, WQ, WP)
+        for i in range(pins.shape[0]):
+            e, j = pins[i, 0], pins[i, 1]
+            for c in range(3):
+                T[0][e, c] = WP[j, c]
+            for c in range(4):
+                T[1][e, c] = WQ[j, c]
+    if iparams[1]:
+        place_root(S, T, off, Q, root, iparams, fparams[7], WQ, WP)
+    L = limbs.shape[0]
+    limb_targets = np.empty((L, 3))
+    limb_poles = np.empty((L, 3))
+    limb_use = np.empty(L)
+    if L:
+        fk(S[0], off, Q, root, WQ, WP)
+        limb_goals(T, Q, WQ, WP, limbs, limb_info, limb_dir, limb_targets, limb_poles,
+                   limb_use)
     init_state(S, Q, A, at_limit)
     n = S[12].shape[0]
     ref = np.full(n, np.nan)
@@ -286,14 +329,84 @@ def natural_all(sf, si, tf, ti, off, Q, A, root, fparams, max_iter, winv, prior,
             if math.isinf(prior[d]):
                 continue  # no posture term on this DOF
             ref[d] = a if math.isnan(prior[d]) else a + w * (prior[d] - a)
-    if limbs.shape[0]:
-        J = Q.shape[0]
-        limbs_first(S, off, Q, A, root, limbs, limb_targets, limb_poles, limb_use_pole,
-                    np.empty((J, 4)), np.empty((J, 3)), np.empty(6))
-    it, conv = solve_natural(S, T, off, Q, A, root, fparams[0], fparams[1], max_iter, fparams[2],
-                             winv, ref, fparams[3], fparams[4], pos_err, ori_err)
+    if L:
+        limbs_first(S, off, Q, A, root, limbs, limb_targets, limb_poles, limb_use, WQ, WP,
+                    np.empty(6))
+    it, conv = solve_natural(S, T, off, Q, A, root, fparams[0], fparams[1], iparams[0],
+                             fparams[2], winv, ref, fparams[3], fparams[4], pos_err, ori_err)
     finish(S, T, off, Q, A, root, fparams[5], pos_err, ori_err, positions, at_limit)
     return 0, it, conv
+
+
+@nb.njit(cache=True)
+def heading(w, x, y, z):  # pragma: no cover - compiled
+    """Heading (radians about +Y) of the rotation's forward axis (its local +Z)."""
+    f = qrot(w, x, y, z, 0.0, 0.0, 1.0)
+    return math.atan2(f[0], f[2])
+
+
+@nb.njit(cache=True)
+def place_root(S, T, off, Q, root, iparams, threshold, WQ, WP):  # pragma: no cover
+    """A starting place for a moving root. ``iparams[2:6]``: root target index (−1: none),
+    head target index (−1: none), head joint, 1 if the root translates. On its own target if
+    it has one; else, far from a head target (a cold start), turned to the head's heading
+    (when more than ``threshold`` radians off) and moved under it (when more than 0.1 away)."""
+    rt, ht, h, move = iparams[2], iparams[3], iparams[4], iparams[5]
+    if rt >= 0:
+        if T[3][rt]:
+            for c in range(4):
+                Q[0, c] = T[1][rt, c]
+        if T[2][rt] and move:
+            for c in range(3):
+                root[c] = T[0][rt, c]
+        return
+    if ht < 0 or not T[2][ht]:
+        return
+    fk(S[0], off, Q, root, WQ, WP)
+    if T[3][ht]:
+        t = T[1][ht]
+        turn = heading(t[0], t[1], t[2], t[3]) - heading(WQ[h, 0], WQ[h, 1], WQ[h, 2], WQ[h, 3])
+        turn = (turn + math.pi) % (2.0 * math.pi) - math.pi
+        if abs(turn) > threshold:
+            r = qaxis(0.0, 1.0, 0.0, turn)
+            q = qmul(r[0], r[1], r[2], r[3], Q[0, 0], Q[0, 1], Q[0, 2], Q[0, 3])
+            Q[0, 0], Q[0, 1], Q[0, 2], Q[0, 3] = q[0], q[1], q[2], q[3]
+            fk(S[0], off, Q, root, WQ, WP)
+    gx = T[0][ht, 0] - WP[h, 0]
+    gy = T[0][ht, 1] - WP[h, 1]
+    gz = T[0][ht, 2] - WP[h, 2]
+    if move and math.sqrt(gx * gx + gy * gy + gz * gz) > 0.1:
+        root[0] += gx
+        root[1] += gy
+        root[2] += gz
+
+
+@nb.njit(cache=True)
+def limb_goals(T, Q, WQ, WP, limbs, info, direction, targets, poles, use_pole):
+    # pragma: no cover - compiled
+    """Targets and poles of the two-bone limbs at the state ``WQ``, ``WP`` (``natural_all``):
+    the target's pole, or a natural one: elbows along ``direction`` in the trunk's frame from
+    the shoulder, knees toward where the foot points (its target orientation, else its own)."""
+    for i in range(limbs.shape[0]):
+        u, e = limbs[i, 0], limbs[i, 2]
+        t, kind, strength, torso = info[i, 0], info[i, 1], info[i, 2], info[i, 3]
+        for c in range(3):
+            targets[i, c] = T[0][t, c]
+        use_pole[i] = strength
+        if strength == 1:
+            for c in range(3):
+                poles[i, c] = T[10][t, c]
+            continue
+        if kind == 0:
+            v = qrot(WQ[torso, 0], WQ[torso, 1], WQ[torso, 2], WQ[torso, 3], direction[i, 0],
+                     direction[i, 1], direction[i, 2])
+        elif T[3][t]:
+            f = T[1][t]
+            v = qrot(f[0], f[1], f[2], f[3], 0.0, 0.0, 1.0)
+        else:
+            v = qrot(WQ[e, 0], WQ[e, 1], WQ[e, 2], WQ[e, 3], 0.0, 0.0, 1.0)
+        for c in range(3):
+            poles[i, c] = WP[u, c] + v[c]
 
 
 # ---- analytic two-bone limbs (the start of the solve; ``ik/two_bone.py`` is the batched API) --

@@ -75,6 +75,9 @@ SOFT_REACH = 0.06
 #: solves per call when a target is softened: each re-softens from where the last one left the
 #: limb's root, so the trunk leans a share more toward a target past reach
 SOFT_ROUNDS = 3
+#: a moving root without its own target starts turned to a head target's heading when it is
+#: more than this off (radians; a cold start)
+HEADING_TURN = float(np.radians(30.0))
 
 
 def prior_weight(posture) -> float:
@@ -187,44 +190,23 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
                         orientation_tolerance)
     if soft_reach > 0.0 and move_root is False and applies(skeleton):
         return _softly(plain, skeleton, pose, targets, soft_reach, tolerance)
-    names = list(targets)
-    tlist = [as_target(n, targets[n]) for n in names]
-    user = len(names)
-    Q = np.array(pose.rotations, dtype=np.float64)
-    root = np.array(pose.root_position, dtype=np.float64)
-    off = skeleton.offsets if pose.translations is None else np.asarray(pose.translations, float)
+    tlist = [as_target(n, targets[n]) for n in targets]
     if pin_feet is None:
         pin_feet = move_root is not False and applies(skeleton)
-    if pin_feet:
-        from ..kinematics import forward_kinematics
-
-        WQ, WP = forward_kinematics(skeleton, Q / np.linalg.norm(Q, axis=1, keepdims=True), root,
-                                    None if pose.translations is None else off)
-        for foot in FEET:
-            if foot in skeleton.names and foot not in targets:
-                j = skeleton.index(foot)
-                names.append(foot)
-                tlist.append(Target(position=WP[j], orientation=WQ[j], weight=pin_weight))
-    chain = get_chain(skeleton, tuple(names), base, frozen, max_chain_length, move_root)
-    Qn = Q / np.linalg.norm(Q, axis=1, keepdims=True)
-    if move_root is not False and chain.moved[0] and applies(skeleton):
-        _place_root(skeleton, Qn, root, off, dict(zip(names[:user], tlist[:user], strict=True)),
-                    move_root)
-    Q = Qn
-    limbs, limb_t, limb_p, limb_use = _limbs(skeleton, chain, Q, root, off, names[:user],
-                                            tlist[:user]) if applies(skeleton) else _NO_LIMBS
-    from .solve import _target_arrays
-
-    tf, ti, _, has_ori = _target_arrays(chain, tlist)
-    winv, ref = dof_weights(skeleton, chain)
     if upright is None:
         root_ori = any(n == skeleton.root and t.orientation is not None
-                       for n, t in zip(names, tlist, strict=True))
+                       for n, t in zip(targets, tlist, strict=True))
         upright = 0.1 if (move_root is not False and not root_ori) else 0.0
+    plan = _plan(skeleton, tuple(targets), tuple(_signature(t) for t in tlist), base, frozen,
+                 max_chain_length, move_root, bool(pin_feet), float(pin_weight))
     d = DEFAULTS
     max_it = d["max_iterations"] if max_iterations is None else int(max_iterations)
     stp = d["step"] if step is None else float(step)
-    E = len(names)
+    Q = np.array(pose.rotations, dtype=np.float64)
+    root = np.array(pose.root_position, dtype=np.float64)
+    off = skeleton.offsets if pose.translations is None else np.asarray(pose.translations, float)
+    tf = plan.pack(tlist)
+    E = plan.E
     J = Q.shape[0]
     A = np.empty((J, 3))
     at_limit = np.zeros(J, np.bool_)
@@ -232,21 +214,123 @@ def solve(skeleton, pose: Pose, targets: dict, *, tolerance: float, orientation_
     ori_err = np.empty(E)
     positions = np.empty((E, 3))
     fparams = np.array([tolerance, orientation_tolerance, stp, float(posture_gain),
-                        float(upright), 1e-3, float(prior_weight)])
+                        float(upright), 1e-3, float(prior_weight), HEADING_TURN])
+    iparams = plan.iparams.copy()
+    iparams[0] = max_it
+    chain = plan.chain
     status, it, conv = _natural_kernels.natural_all(
-        chain.static_f, chain.static_i, tf, ti, off, Q, A, root, fparams, max_it, winv, ref,
-        limbs, limb_t, limb_p, limb_use, pos_err, ori_err, positions, at_limit)
+        chain.static_f, chain.static_i, tf, plan.ti, off, Q, A, root, fparams, iparams,
+        plan.winv, plan.ref, plan.limbs, plan.limb_info, plan.limb_dir, plan.pins, pos_err,
+        ori_err, positions, at_limit)
     if status < 0:
         raise ManikinError("pose: rotations, root_position and translations must be finite"
                            if status == -1 else "pose.rotations: zero quaternion")
+    user = plan.user
     if E > user:  # pins are internal: report the user's targets (converged over all tasks)
         pos_err, ori_err, positions = pos_err[:user], ori_err[:user], positions[:user]
-    return IKResult(
-        pose=Pose(Q, root, None if pose.translations is None else off),
-        converged=bool(conv), iterations=int(it), effectors=tuple(names[:user]),
-        positions=positions, position_errors=pos_err, orientation_errors=ori_err,
-        at_limit=tuple(skeleton.names[j] for j in np.flatnonzero(at_limit)),
-        method="natural")
+    new_pose = object.__new__(Pose)
+    new_pose.__dict__.update(rotations=Q, root_position=root,
+                             translations=None if pose.translations is None else off)
+    return IKResult._make({
+        "pose": new_pose, "converged": bool(conv), "iterations": int(it),
+        "effectors": plan.names[:user], "positions": positions, "position_errors": pos_err,
+        "orientation_errors": ori_err,
+        "at_limit": tuple(skeleton.names[j] for j in np.flatnonzero(at_limit)),
+        "method": "natural", "restarts": 0})
+
+
+def _signature(t: Target):
+    return (t.position is not None, t.orientation is not None, t.pole is not None, t.pole_joint)
+
+
+class _Plan:
+    """Everything a natural solve needs besides the pose and the target values, for one
+    (skeleton, effectors, target layout, options): built once (``_plan``), reused by every
+    later solve with the same layout (a drag, a tracked motion)."""
+
+    def __init__(self, skeleton, names, sigs, base, frozen, max_chain_length, move_root,
+                 pin_feet, pin_weight):
+        from .solve import _target_arrays
+
+        human = applies(skeleton)
+        user = len(names)
+        names = list(names)
+        # placeholders with the layout of the targets: the values are packed per solve
+        tlist = [Target(position=np.zeros(3) if s[0] else None,
+                        orientation=np.array([1.0, 0, 0, 0]) if s[1] else None,
+                        pole=np.zeros(3) if s[2] else None, pole_joint=s[3]) for s in sigs]
+        pins = []
+        if pin_feet:
+            for foot in FEET:
+                if foot in skeleton.names and foot not in names:
+                    pins.append((len(names), skeleton.index(foot)))
+                    names.append(foot)
+                    tlist.append(Target(position=np.zeros(3), orientation=np.array(
+                        [1.0, 0, 0, 0]), weight=pin_weight))
+        chain = get_chain(skeleton, tuple(names), base, frozen, max_chain_length, move_root)
+        self.chain = chain
+        self.names = tuple(names)
+        self.user = user
+        self.E = len(names)
+        self.tf, self.ti, _, _ = _target_arrays(chain, tlist)
+        self.winv, self.ref = dof_weights(skeleton, chain)
+        self.pins = np.array(pins, np.int64).reshape(-1, 2)
+        # the root's start: on its target, or under a head target (``place_root``)
+        ip = np.zeros(6, np.int64)
+        ip[1] = move_root is not False and bool(chain.moved[0]) and human
+        ip[2] = names.index(skeleton.root) if skeleton.root in names[:user] else -1
+        ip[3] = names.index("skullbase") if "skullbase" in names[:user] else -1
+        ip[4] = skeleton.index("skullbase") if "skullbase" in skeleton.names else 0
+        ip[5] = move_root is True
+        self.iparams = ip
+        rows = []
+        if human:
+            torso = skeleton.index(TORSO) if TORSO in skeleton.names else 0
+            for i, (n, s) in enumerate(zip(names[:user], sigs, strict=True)):
+                if n not in LIMBS or not s[0] or n not in skeleton.names:
+                    continue
+                e = skeleton.index(n)
+                m = int(skeleton.parents[e])
+                u = int(skeleton.parents[m])
+                if (u < 0 or skeleton.kinds[m] != "hinge"
+                        or not (chain.moved[u] and chain.moved[m])):
+                    continue
+                kind, side = LIMBS[n]
+                rows.append(((u, m, e), (i, 0 if kind == "arm" else 1, 1 if s[2] else 2, torso),
+                             np.array(ELBOW_POLE) * [side, 1.0, 1.0]))
+        self.limbs = np.array([r[0] for r in rows], np.int64).reshape(-1, 3)
+        self.limb_info = np.array([r[1] for r in rows], np.int64).reshape(-1, 4)
+        self.limb_dir = np.array([r[2] for r in rows], float).reshape(-1, 3)
+
+    def pack(self, tlist) -> np.ndarray:
+        """The flat target values (``_kernels.unpack_targets``) of the user's ``tlist``."""
+        tf = self.tf.copy()
+        E = self.E
+        for e, t in enumerate(tlist):
+            if t.position is not None:
+                tf[3 * e:3 * e + 3] = t.position
+            if t.orientation is not None:
+                tf[3 * E + 4 * e:3 * E + 4 * e + 4] = t.orientation
+            tf[7 * E + e] = t.weight
+            tf[8 * E + e] = t.orientation_weight * t.weight
+            if t.pole is not None:
+                tf[9 * E + 3 * e:9 * E + 3 * e + 3] = t.pole
+                tf[12 * E + e] = 0.1 * t.weight
+        return tf
+
+
+def _plan(skeleton, names, sigs, base, frozen, max_chain_length, move_root, pin_feet,
+          pin_weight) -> _Plan:
+    key = (names, sigs, base, tuple(frozen), max_chain_length, move_root, type(move_root),
+           pin_feet, pin_weight)
+    plans = cached(skeleton, "ik.natural.plans", dict)
+    plan = plans.get(key)
+    if plan is None:
+        if len(plans) >= 64:
+            plans.clear()
+        plan = plans[key] = _Plan(skeleton, names, sigs, base, frozen, max_chain_length,
+                                  move_root, pin_feet, pin_weight)
+    return plan
 
 
 def _softly(plain, skeleton, pose, targets, softness, tolerance) -> IKResult:
@@ -311,78 +395,3 @@ def soft_targets(skeleton, Q, root, off, names, tlist, softness, tolerance=0.0):
         soft = reach - s * np.exp(-(d - (reach - s)) / s)
         out[i] = dataclasses.replace(t, position=WP[u] + v * (soft / d))
     return out
-
-
-_NO_LIMBS = (np.zeros((0, 3), np.int64), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
-
-
-def _limbs(skeleton, chain, Q, root, off, names, tlist):
-    """The two-bone limbs to solve first: ``(limbs (L, 3), targets (L, 3), poles (L, 3),
-    use_pole (L,))`` (1: the target's pole, 2: a natural one), with natural poles where the
-    target has none: elbows out, down and back from the trunk; knees toward where the foot
-    points."""
-    from ..kinematics import forward_kinematics
-    from ..rotations import quat_apply
-
-    rows = []
-    WQ = WP = None
-    for n, t in zip(names, tlist, strict=True):
-        if n not in LIMBS or t.position is None or n not in skeleton.names:
-            continue
-        e = skeleton.index(n)
-        m = int(skeleton.parents[e])
-        u = int(skeleton.parents[m])
-        if u < 0 or skeleton.kinds[m] != "hinge" or not (chain.moved[u] and chain.moved[m]):
-            continue
-        if WQ is None:
-            WQ, WP = forward_kinematics(skeleton, Q, root, None if off is skeleton.offsets
-                                        else off)
-        kind, side = LIMBS[n]
-        strength = 1.0 if t.pole is not None else 2.0
-        if t.pole is not None:
-            pole = t.pole
-        elif kind == "arm":
-            torso = skeleton.index(TORSO) if TORSO in skeleton.names else 0
-            d = np.array(ELBOW_POLE) * [side, 1.0, 1.0]
-            pole = WP[u] + quat_apply(WQ[torso], d)
-        else:
-            foot = t.orientation if t.orientation is not None else WQ[e]
-            pole = WP[u] + quat_apply(foot, np.array([0.0, 0.0, 1.0]))
-        rows.append(((u, m, e), t.position, pole, strength))
-    if not rows:
-        return _NO_LIMBS
-    return (np.array([r[0] for r in rows], np.int64), np.array([r[1] for r in rows]),
-            np.array([r[2] for r in rows]), np.array([r[3] for r in rows]))
-
-
-def _place_root(skeleton, Q, root, off, targets: dict, move_root) -> None:
-    """A starting place for a moving root: on its own target if it has one; else, far from a
-    head target (a cold start), turned to the head's heading and moved under it."""
-    from ..kinematics import forward_kinematics
-    from ..rotations import quat_apply, quat_from_axis_angle, quat_multiply
-
-    t = targets.get(skeleton.root)
-    if t is not None:
-        if t.orientation is not None:
-            Q[0] = t.orientation
-        if t.position is not None and move_root is True:
-            root[:] = t.position
-        return
-    head = targets.get("skullbase")
-    if head is None or head.position is None:
-        return
-    h = skeleton.index("skullbase")
-    WQ, WP = forward_kinematics(skeleton, Q, root, None if off is skeleton.offsets else off)
-    if head.orientation is not None:
-        def heading(q):
-            f = quat_apply(q, np.array([0.0, 0.0, 1.0]))
-            return np.arctan2(f[0], f[2])
-        turn = heading(head.orientation) - heading(WQ[h])
-        turn = (turn + np.pi) % (2 * np.pi) - np.pi
-        if abs(turn) > np.radians(30):
-            Q[0] = quat_multiply(quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), turn), Q[0])
-            WQ, WP = forward_kinematics(skeleton, Q, root, None if off is skeleton.offsets
-                                        else off)
-    gap = head.position - WP[h]
-    if move_root is True and np.linalg.norm(gap) > 0.1:
-        root += gap

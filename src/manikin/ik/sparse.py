@@ -45,7 +45,7 @@ def reconstruct(skeleton, rotations, root_positions, protocol: str, method: str 
                 warm: bool = True, **options):
     """Solve every frame of ``rotations (T, J, 4)``, ``root_positions (T, 3)`` from the points of
     ``protocol``. Returns ``(rotations (T, J, 4), root_positions (T, 3), seconds (T,),
-    converged (T,))``; ``options`` go to ``solve_ik`` (``move_root=True`` always)."""
+    converged (T,))`` (``seconds``: the CPU time of each solve, this thread's); ``options`` go to ``solve_ik`` (``move_root=True`` always)."""
     names = PROTOCOLS[protocol]
     WQ, WP = forward_kinematics(skeleton, rotations, root_positions)
     T = rotations.shape[0]
@@ -62,9 +62,9 @@ def reconstruct(skeleton, rotations, root_positions, protocol: str, method: str 
     for f in range(T):
         targets = frame_targets(names, WQ[f], WP[f], skeleton)
         start = pose if (warm and f) else rest
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         res = solve_ik(skeleton, start, targets, method=method, move_root=True, **options)
-        seconds[f] = time.perf_counter() - t0
+        seconds[f] = time.thread_time() - t0
         pose = res.pose
         out_r[f] = pose.rotations
         out_p[f] = pose.root_position
