@@ -16,7 +16,9 @@ Run: ``make bench`` (``benchmarks/run_all.py``) or ``python benchmarks/sparse_ik
 - Measured over the joints ``fit_motion`` maps (the capture's body joints): MPJPE (cm), mean
   joint angle error of their local rotations (degrees), jitter (mean norm of the third
   difference of the joint positions / dt³, m/s³, dt = 10 capture frames) against the ground
-  truth's own, and the median / mean solve time per frame (ms, Python call included).
+  truth's own, and the median / mean CPU time of one ``solve_ik`` call per frame (ms, this
+  thread's ``time.thread_time``: what the solve costs on one core, whatever else the machine
+  runs).
 """
 
 from __future__ import annotations
@@ -120,13 +122,14 @@ def main(write: bool = False, quick: bool = False) -> str:
         f"humanoid by `fit_motion` every {STEP}th frame ({', '.join(Path(t).name for t in tests)}:",
         f"{n} poses; both left out of the pose prior). MPJPE and joint angle error over the",
         "capture's mapped body joints; jitter = mean |Δ³p| / dt³ of those joints (ground truth:",
-        f"{jt:.1f} m/s³; ratio to it in brackets); time per frame median / mean, Python call",
-        "included; converged = every point within 1e-4 m / 1e-4 rad. Targets (issue 9): 6",
+        f"{jt:.1f} m/s³; ratio to it in brackets); time = CPU time of one `solve_ik` call per",
+        "frame (the Python call included; `time.thread_time`), median / mean; converged =",
+        "every point within 1e-4 m / 1e-4 rad. Targets (issue 9): 6",
         "points ≤ 2 cm and ≤ 1 ms, 3 points ≤ 7 cm and ≤ 2 ms, jitter ≤ 1.5× the truth's",
         "(✔/✘ for natural).",
         "",
         table(["protocol", "method", "start", "MPJPE (cm)", "angle error (°)", "jitter (m/s³)",
-               "time (ms)", "converged", "target"], rows),
+               "CPU time (ms)", "converged", "target"], rows),
         "",
         machine_markdown(),
         "",
