@@ -45,7 +45,8 @@ def reconstruct(skeleton, rotations, root_positions, protocol: str, method: str 
                 warm: bool = True, **options):
     """Solve every frame of ``rotations (T, J, 4)``, ``root_positions (T, 3)`` from the points of
     ``protocol``. Returns ``(rotations (T, J, 4), root_positions (T, 3), seconds (T,),
-    converged (T,))`` (``seconds``: the CPU time of each solve, this thread's); ``options`` go to ``solve_ik`` (``move_root=True`` always)."""
+    converged (T,))`` (``seconds``: the CPU time of each solve, this thread's); ``options``
+    go to ``solve_ik`` (``move_root=True`` always)."""
     names = PROTOCOLS[protocol]
     WQ, WP = forward_kinematics(skeleton, rotations, root_positions)
     T = rotations.shape[0]
