@@ -11,7 +11,8 @@ Run: ``make bench`` (``benchmarks/run_all.py``) or ``python benchmarks/sparse_ik
   pelvis, head, both wrists and both ankles; "3 points": head and both wrists (position and
   orientation, as a VR headset and controllers give), the pelvis free.
 - Each frame solved by ``solve_ik(..., move_root=True)`` with ``method="natural"`` (posture
-  toward the prior) and with ``method="dls"`` (the previous default, same targets, defaults);
+  toward the prior, ``max_iterations=15``) and with ``method="dls"`` (the previous default,
+  same targets, defaults);
   cold: every frame from the rest pose; warm: from the previous frame's answer.
 - Measured over the joints ``fit_motion`` maps (the capture's body joints): MPJPE (cm), mean
   joint angle error of their local rotations (degrees), jitter (mean norm of the third
@@ -44,7 +45,10 @@ from manikin.motion import Motion  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 TEST = ("tests/data/bvh/cmu_12_01_walk.bvh", "tests/data/bvh/cmu_131_02_maxfriendly.bvh")
 STEP = 10
-METHODS = {"natural": {"method": "natural", "posture": "prior"}, "dls": {"method": "dls"}}
+# natural: 15 iterations per frame (the default 40 mostly runs out while the posture settles;
+# 15 measured as accurate, ~2.5x less CPU: docs/ik.md, "Time")
+METHODS = {"natural": {"method": "natural", "posture": "prior", "max_iterations": 15},
+           "dls": {"method": "dls"}}
 TARGETS = {"6 points": (0.02, 1e-3), "3 points": (0.07, 2e-3)}  # MPJPE m, s per frame
 
 
@@ -126,7 +130,7 @@ def main(write: bool = False, quick: bool = False) -> str:
         "frame (the Python call included; `time.thread_time`), median / mean; converged =",
         "every point within 1e-4 m / 1e-4 rad. Targets (issue 9): 6",
         "points ≤ 2 cm and ≤ 1 ms, 3 points ≤ 7 cm and ≤ 2 ms, jitter ≤ 1.5× the truth's",
-        "(✔/✘ for natural).",
+        "(✔/✘ for natural). natural: `posture=\"prior\"`, `max_iterations=15`; dls: defaults.",
         "",
         table(["protocol", "method", "start", "MPJPE (cm)", "angle error (°)", "jitter (m/s³)",
                "CPU time (ms)", "converged", "target"], rows),
