@@ -6,25 +6,20 @@ screenshot ``docs/img/studio-live.png``."""
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from test_studio_browser import (  # noqa: E402
+from helpers.studio_browser import (
     ARTIFACTS,
-    browser,  # noqa: F401  (the session's Chromium)
     figure_is_drawn,
     newest_session,
     open_page,
     project_to_pixels,
-    wait_for,
 )
+from helpers.waiting import wait_for
 
 from manikin.studio.app import Studio, default_family  # noqa: E402
 from manikin.studio.live import load_tracker_csv  # noqa: E402
@@ -130,7 +125,7 @@ def test_a_second_browser_sees_the_avatar_driven_from_the_first(browser, studio)
         assert studio.live.received == SHOWN + 2 and studio.live.solved >= 3
         assert studio.live.solved + studio.live.coalesced == SHOWN + 2
         fig = studio.state.figure("adult")
-        _, wp = fig.world()
+        wp = fig.world_pose.positions
         head = wp[fig.skeleton.index("skullbase")]
         assert np.linalg.norm(head - rec.positions["head"][SHOWN]) < 0.01
         print(f"solved {time.time() - t0:.1f} s", file=sys.stderr)

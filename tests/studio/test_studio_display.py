@@ -1,18 +1,14 @@
-"""Studio 2 without a browser: bodies, framing, friendly names, angle wrapping, the natural IK
-as the drag default."""
+"""How the studio shows figures, without a browser: bodies sized from anthropometry, framing,
+friendly joint names, angles wrapped into the sliders' span; and the natural IK as the drag
+default."""
 
 from __future__ import annotations
 
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, os.path.dirname(__file__))
-
-from studio_figures import make_dog, make_humanoid  # noqa: E402
+from helpers.studio_figures import make_dog, make_humanoid
 
 from manikin.studio import posing  # noqa: E402
 from manikin.studio.body import body_shapes  # noqa: E402
@@ -97,7 +93,7 @@ def test_angles_wrap_into_the_sliders_span():
     from manikin.rotations.quaternion import quat_from_axis_angle
 
     q = quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), math.radians(178.0))
-    a = posing.angles_from_rotation(sk, j, q, previous=np.radians([0.0, -185.0, 0.0]))
+    a = posing.angles_from_rotations(sk, [j], q, np.radians([[0.0, -185.0, 0.0]]))[0]
     assert np.all(np.abs(a) <= math.pi + 1e-12), np.degrees(a)
 
 
