@@ -8,7 +8,7 @@ import pickle
 
 import numpy as np
 import pytest
-from ik_figures import arm7, hard_arm
+from helpers.ik_figures import arm7, hard_arm
 
 import manikin
 from manikin.ik import METHODS, IKResult, Target, get_chain
