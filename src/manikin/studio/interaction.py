@@ -297,6 +297,12 @@ class JointRings(ClientGizmo):
             d["value"] += float(np.clip(signed_angle(d["last"], v, axis), -MAX_STEP, MAX_STEP))
             d["last"] = v
             d["pointer"] = np.asarray(pointer, float)
+        if self.limits():
+            # a turning ring stops at its limit, as X3D's CylinderSensor between minAngle and
+            # maxAngle: the drag's own angle is clipped, so it never wraps to the far bound and
+            # turning back moves at once
+            d["value"] = float(np.clip(d["value"], fig.skeleton.lower[j, k],
+                                       fig.skeleton.upper[j, k]))
         kept = self.state.set_dof(fig.id, j, k, d["value"], limits=self.limits())
         if phase == "end":
             self._drag = None
