@@ -36,6 +36,7 @@ from ._state import (
     unpack_targets,
 )
 from ._tasks import converged, errors, finish, jacobian
+from .dls import cholesky_solve
 
 _SWIVEL_FRACTIONS = (1.0, 0.5, 0.0)
 _NATURAL_POLE_BEND = math.radians(45.0)
@@ -124,30 +125,7 @@ def weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r, rows):  # pragm
                 M[a, b] += va * Jm[b, d]
     for a in range(m):
         M[a, a] += lam2
-    # Cholesky of the lower triangle (M overwritten), then y = M⁻¹ r
-    for i in range(m):
-        s = M[i, i]
-        for p in range(i):
-            s -= M[i, p] * M[i, p]
-        if s <= 1e-300:
-            s = 1e-300
-        dg = math.sqrt(s)
-        M[i, i] = dg
-        for q in range(i + 1, m):
-            s = M[q, i]
-            for p in range(i):
-                s -= M[q, p] * M[i, p]
-            M[q, i] = s / dg
-    for i in range(m):
-        s = r[i]
-        for p in range(i):
-            s -= M[i, p] * y[p]
-        y[i] = s / M[i, i]
-    for i in range(m - 1, -1, -1):
-        s = y[i]
-        for p in range(i + 1, m):
-            s -= M[p, i] * y[p]
-        y[i] = s / M[i, i]
+    cholesky_solve(M, r, m, y)  # y = M⁻¹ r (M's lower triangle overwritten)
     for d in range(n):
         if not active[d]:
             delta[d] = 0.0
