@@ -15,11 +15,12 @@ from helpers.waiting import wait_for
 
 
 def start(*args, cwd=None):
-    """``manikin studio *args`` as a subprocess: ``(process, URL it printed, lines so far)``."""
+    """``manikin studio *args`` as a subprocess, once its scene is built: ``(process, URL it
+    printed, lines so far)``. The URL is printed first, as soon as the server listens."""
     proc = subprocess.Popen([sys.executable, "-m", "manikin.cli", "studio", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             cwd=cwd)
-    lines = []
+    lines, url = [], None
     deadline = time.time() + 90
     while time.time() < deadline:
         line = proc.stdout.readline()
@@ -28,9 +29,11 @@ def start(*args, cwd=None):
         lines.append(line)
         m = re.search(r"open (http://\S+)", line)
         if m:
-            return proc, m.group(1), lines
+            url = m.group(1)
+        if line.startswith("manikin studio: ready,"):
+            return proc, url, lines
     proc.kill()
-    raise AssertionError("no URL printed:\n" + "".join(lines))
+    raise AssertionError("no URL and ready line printed:\n" + "".join(lines))
 
 
 class Client:

@@ -372,9 +372,9 @@ def parse_cli(*argv):
 
 
 def test_cli_drive_picks_the_first_humanoid_or_the_named_figure(tmp_path):
-    _s, _n, drive = parse_cli("--drive", str(WALK))
+    _s, _p, _n, drive = parse_cli("--drive", str(WALK))
     assert drive[1] == "adult" and len(drive[0]) == 262
-    _s, _n, drive = parse_cli("--drive", str(WALK), "--drive-figure", "child")
+    _s, _p, _n, drive = parse_cli("--drive", str(WALK), "--drive-figure", "child")
     assert drive[1] == "child"
     with pytest.raises(DriveError, match="figure 'dog' has no joint"):
         parse_cli("--drive", str(WALK), "--drive-figure", "dog")

@@ -44,8 +44,11 @@ def add_parser(subparsers) -> None:
 
 
 def build_studio(args: argparse.Namespace):
-    """The ``Studio`` (not started), the notes to print and what ``--drive`` replays (``None`` or
-    ``(recording, figure id)``), from parsed arguments."""
+    """From parsed arguments: the ``Studio`` (not started), what to pass to its ``start`` as
+    ``populate`` (the default family, built once the server listens, when nothing else needs
+    the figures before; else ``None``), the notes to print and what ``--drive`` replays
+    (``None`` or ``(recording, figure id)``). Every FILE is read here, before anything
+    listens."""
     from pathlib import Path
 
     from ..errors import ManikinError
@@ -65,11 +68,15 @@ def build_studio(args: argparse.Namespace):
                     open_access=args.no_token, allow_origins=args.allow_origin,
                     project=args.project)
     notes = []
-    has_project = args.project is not None and (
-        __import__("pathlib").Path(args.project) / SCENE_FILE).exists()
+    populate = None
+    has_project = args.project is not None and (Path(args.project) / SCENE_FILE).exists()
     if not has_project:
-        if not args.no_family:
+        if args.no_family:
+            pass
+        elif args.files or args.drive is not None:
             default_family(studio.state)
+        else:
+            populate = default_family
         x = 1.2 * 2.5 if not args.no_family else 0.0
         for path in args.files:
             _fig, note = load_file_figure(studio.state, path, x=x)
@@ -86,7 +93,7 @@ def build_studio(args: argparse.Namespace):
         drive = (recording, drive_target(studio.state, recording, args.drive_figure))
     elif args.drive_figure is not None:
         raise ManikinError("--drive-figure: give the recording with --drive FILE.csv")
-    return studio, notes, drive
+    return studio, populate, notes, drive
 
 
 def _terminate(signum, frame):
@@ -96,24 +103,28 @@ def _terminate(signum, frame):
 def run(args: argparse.Namespace) -> int:
     import signal
 
-    studio, notes, drive = build_studio(args)
+    studio, populate, notes, drive = build_studio(args)
     signal.signal(signal.SIGTERM, _terminate)
     for note in notes:
         print(f"manikin studio: {note}")
-    studio.start()
-    try:  # a SIGTERM while the lines below print is a clean stop too
-        if drive is not None:
-            recording, figure = drive
-            studio.replay(recording, figure)
-            print(f"manikin studio: replaying {recording.source} ({len(recording)} rows, "
-                  f"{recording.period:.2f} s, looping) into {figure}", flush=True)
+
+    def listening(studio) -> None:  # the page loads in the browser while the scene is built
         urls = studio.urls
-        print(f"manikin studio: {len(studio.state)} figures; open {urls[0]}", flush=True)
+        print(f"manikin studio: open {urls[0]}", flush=True)
         for url in urls[1:]:
             print(f"manikin studio: from other machines: {url}", flush=True)
         if studio.token is not None:
             print(f"manikin studio: access token {studio.token} (browsers without it are refused)",
                   flush=True)
+
+    try:  # a SIGTERM from here on is a clean stop too
+        studio.start(on_listening=listening, populate=populate)
+        if drive is not None:
+            recording, figure = drive
+            studio.replay(recording, figure)
+            print(f"manikin studio: replaying {recording.source} ({len(recording)} rows, "
+                  f"{recording.period:.2f} s, looping) into {figure}", flush=True)
+        print(f"manikin studio: ready, {len(studio.state)} figures", flush=True)
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:

@@ -141,17 +141,28 @@ class Studio:
         """Headers a script's HTTP or websocket client sends to pass the gate."""
         return {"Authorization": f"token {self.token}"} if self.token else {}
 
-    def start(self) -> Studio:
-        clip_paths: dict = {}
-        if self.project is not None:
-            from .persistence import load_project
-
-            self.project.mkdir(parents=True, exist_ok=True)
-            load_project(self.state, self.project, clip_paths)
+    def start(self, *, on_listening=None, populate=None) -> Studio:
+        """Serve the studio. The server listens first, then builds the scene, so that a browser
+        loads viser's page while the project loads and the figures are posed (the first
+        kernels' load, ~1.5 s): ``on_listening(studio)`` is called as soon as browsers can
+        connect (e.g. to print the URL), ``populate(state)`` after the project folder is read,
+        if it held no scene (e.g. ``default_family``). A browser that connects meanwhile gets
+        each figure as it is added. A failure after the server is up stops it and raises."""
         self.server = guarded_viser_server(self.host, self.requested_port, self.guard,
                                            verbose=self.verbose)
-        disable_share_tunnel(self.server)
+        try:
+            self._configure_scene()
+            if on_listening is not None:
+                on_listening(self)
+            self._build_scene(populate)
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def _configure_scene(self) -> None:
         server = self.server
+        disable_share_tunnel(server)
         server.gui.configure_theme(control_width="large", show_logo=False,
                                    show_share_button=False)
         server.scene.set_up_direction("+y")
@@ -167,6 +178,18 @@ class Studio:
                                            position=(-4.0, 3.0, -4.0))
         server.scene.add_grid("/ground", width=12.0, height=12.0, plane="xz", cell_size=0.25,
                               section_size=1.0, plane_color=(235, 235, 228), plane_opacity=0.6)
+
+    def _build_scene(self, populate) -> None:
+        server = self.server
+        clip_paths: dict = {}
+        loaded = False
+        if self.project is not None:
+            from .persistence import load_project
+
+            self.project.mkdir(parents=True, exist_ok=True)
+            loaded = load_project(self.state, self.project, clip_paths)
+        if populate is not None and not loaded:
+            populate(self.state)
         self._frame_initial_camera()
         self.state.add_listener(self._on_state_change)
         for fig in self.state.figures():
@@ -174,7 +197,7 @@ class Studio:
         from .timeline import OnionSkins
 
         self.onion = OnionSkins(server.scene)
-        server.on_client_connect(self._on_connect)
+        server.on_client_connect(self._on_connect)  # also runs for browsers already connected
         server.on_client_disconnect(self._on_disconnect)
         self._render_thread = threading.Thread(target=self._render_loop, name="manikin-render",
                                                daemon=True)
@@ -190,9 +213,10 @@ class Studio:
 
             self.autosaver = Autosaver(self.state, self.project, self.autosave_interval,
                                        clip_paths=clip_paths)  # a new folder: snapshot now
-        return self
 
     def stop(self) -> None:
+        if self._stopping.is_set():  # stopped already (a failed start stops itself)
+            return
         self._stopping.set()
         self._wake.set()
         for replayer in self.replayers:
