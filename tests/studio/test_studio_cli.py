@@ -61,3 +61,28 @@ def test_unreadable_file_is_one_clear_line(tmp_path):
                           "--no-family", str(bad)], capture_output=True, text=True, timeout=60)
     assert out.returncode == 1
     assert "broken.bvh" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_the_url_comes_before_the_scene_is_built_and_the_figures_follow():
+    proc, url, lines = start("--port", "0")
+    try:
+        said = [ln.split("manikin studio: ", 1)[1].split(" ", 1)[0] for ln in lines
+                if ln.startswith("manikin studio: ")]
+        assert said.index("open") < said.index("ready,")  # the page loads while figures build
+        assert lines[-1].strip() == "manikin studio: ready, 3 figures"
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+    assert proc.returncode == 0
+
+
+def test_a_corrupt_project_stops_the_server_it_had_started(tmp_path):
+    project = tmp_path / "p"
+    project.mkdir()
+    (project / "scene.json").write_text('{"format": "manikin-studio", "figures": 3}')
+    out = subprocess.run([sys.executable, "-m", "manikin.cli", "studio", "--port", "0",
+                          "--project", str(project)], capture_output=True, text=True,
+                         timeout=90)
+    assert out.returncode == 1, out.stdout + out.stderr
+    assert "scene.json" in out.stderr and "Traceback" not in out.stderr
+    assert "ready," not in out.stdout
