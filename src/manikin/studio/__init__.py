@@ -6,7 +6,7 @@ Importing this package does not import viser; ``Studio.start()`` does.
 
 from __future__ import annotations
 
-import importlib
+from .._lazy import lazy_getattr
 
 _EXPORTS = {
     "Studio": "app",
@@ -21,11 +21,4 @@ _EXPORTS = {
 }
 
 __all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'manikin.studio' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _EXPORTS)
