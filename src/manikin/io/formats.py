@@ -165,6 +165,16 @@ def to_motion(obj, fps: float = 30.0):
     raise ManikinError(f"expected a Motion or a Skeleton, got {type(obj).__name__}")
 
 
+def clip_skeleton(clip, skeleton, writer: str):
+    """The figure a writer gives ``clip``'s keys: ``skeleton`` if given, else the clip's own
+    (``writer`` names the writer in the error when there is neither)."""
+    sk = skeleton if skeleton is not None else clip.skeleton
+    if sk is None:
+        raise ManikinError(f"{writer} of clip {clip.name!r}: pass skeleton= (the clip carries "
+                           "none)")
+    return sk
+
+
 def scale_motion(motion, factor: float):
     """The same motion with every length (offsets, root path, translations) times ``factor``."""
     from ..motion import Motion

@@ -202,15 +202,12 @@ def gltf_document(motion, *, interpolation: str | None = None, name: str | None 
     from ..kinematics import forward_kinematics, world_matrices
     from ..motion import Motion
     from ..skeleton import Skeleton
+    from .formats import clip_skeleton
 
     clip = None
     if isinstance(motion, Clip):
         clip = motion
-        sk_clip = skeleton if skeleton is not None else clip.skeleton
-        if sk_clip is None:
-            raise ManikinError(f"glTF export of clip {clip.name!r}: pass skeleton= (the clip "
-                               "carries none)")
-        motion = sk_clip
+        motion = clip_skeleton(clip, skeleton, "glTF export")
     if interpolation is None:
         interpolation = "AUTO" if clip is not None else "LINEAR"
     if isinstance(motion, Skeleton):

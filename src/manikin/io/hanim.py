@@ -988,8 +988,7 @@ def _xml(top, routes, name: str) -> str:
             elif kind == "str":
                 attrs.append(f"{fname}={quoteattr(value)}")
             elif kind == "mfstr":
-                text = " ".join('"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
-                                for s in value)
+                text = " ".join(_quote(s) for s in value)
                 attrs.append(f"{fname}={quoteattr(text)}")
             elif kind == "bool":
                 attrs.append(f"{fname}='{'true' if value else 'false'}'")
@@ -1012,8 +1011,28 @@ def _xml(top, routes, name: str) -> str:
 _VRML97_TYPES = {"HAnimHumanoid": "Humanoid", "HAnimJoint": "Joint", "HAnimSegment": "Segment",
                  "HAnimSite": "Site"}
 
-_VRML97_PROTOS = """\
-PROTO Humanoid [
+
+def _proto(name: str, interface: str, node: str, forwarded: tuple, children: str = "") -> str:
+    """A VRML97 PROTO declaration: its interface (field lines) and a body ``node`` that takes
+    each of ``forwarded`` from the interface (``f IS f``), then ``children`` lines."""
+    body = "".join(f"    {f} IS {f}\n" for f in forwarded)
+    return f"PROTO {name} [\n{interface}] {{\n  {node} {{\n{body}{children}  }}\n}}\n"
+
+
+# the interface and forwarded fields of the grouping nodes (Joint, Segment, Site)
+_GROUPING_FIELDS = """\
+  field SFVec3f bboxCenter 0 0 0
+  field SFVec3f bboxSize -1 -1 -1
+  exposedField MFNode children [ ]
+  eventIn MFNode addChildren
+  eventIn MFNode removeChildren
+"""
+_BBOX = ("bboxCenter", "bboxSize")
+_GROUPING = (*_BBOX, "children", "addChildren", "removeChildren")
+_TRANSFORM = ("translation", "rotation", "center", "scale", "scaleOrientation", *_BBOX)
+
+_VRML97_PROTOS = "".join([
+    _proto("Humanoid", """\
   exposedField SFString name ""
   exposedField SFString version "1.1"
   exposedField MFString info [ ]
@@ -1029,22 +1048,13 @@ PROTO Humanoid [
   exposedField MFNode segments [ ]
   exposedField MFNode sites [ ]
   exposedField MFNode viewpoints [ ]
-] {
-  Transform {
-    translation IS translation
-    rotation IS rotation
-    center IS center
-    scale IS scale
-    scaleOrientation IS scaleOrientation
-    bboxCenter IS bboxCenter
-    bboxSize IS bboxSize
+""", "Transform", _TRANSFORM, """\
     children [
       Group { children IS viewpoints }
       Group { children IS humanoidBody }
     ]
-  }
-}
-PROTO Joint [
+"""),
+    _proto("Joint", """\
   exposedField SFString name ""
   exposedField SFVec3f center 0 0 0
   exposedField SFRotation rotation 0 0 1 0
@@ -1057,73 +1067,26 @@ PROTO Joint [
   exposedField MFFloat stiffness [ 0 0 0 ]
   exposedField MFInt32 skinCoordIndex [ ]
   exposedField MFFloat skinCoordWeight [ ]
-  field SFVec3f bboxCenter 0 0 0
-  field SFVec3f bboxSize -1 -1 -1
-  exposedField MFNode children [ ]
-  eventIn MFNode addChildren
-  eventIn MFNode removeChildren
-] {
-  Transform {
-    translation IS translation
-    rotation IS rotation
-    center IS center
-    scale IS scale
-    scaleOrientation IS scaleOrientation
-    bboxCenter IS bboxCenter
-    bboxSize IS bboxSize
-    children IS children
-    addChildren IS addChildren
-    removeChildren IS removeChildren
-  }
-}
-PROTO Segment [
+""" + _GROUPING_FIELDS, "Transform", (*_TRANSFORM, *_GROUPING[2:])),
+    _proto("Segment", """\
   exposedField SFString name ""
   exposedField SFFloat mass 0
   exposedField SFVec3f centerOfMass 0 0 0
   exposedField MFFloat momentsOfInertia [ 0 0 0 0 0 0 0 0 0 ]
-  field SFVec3f bboxCenter 0 0 0
-  field SFVec3f bboxSize -1 -1 -1
-  exposedField MFNode children [ ]
-  eventIn MFNode addChildren
-  eventIn MFNode removeChildren
+""" + _GROUPING_FIELDS + """\
   exposedField SFNode coord NULL
   exposedField MFNode displacers [ ]
-] {
-  Group {
-    bboxCenter IS bboxCenter
-    bboxSize IS bboxSize
-    children IS children
-    addChildren IS addChildren
-    removeChildren IS removeChildren
-  }
-}
-PROTO Site [
+""", "Group", _GROUPING),
+    _proto("Site", """\
   exposedField SFString name ""
   exposedField SFVec3f translation 0 0 0
   exposedField SFRotation rotation 0 0 1 0
   exposedField SFVec3f scale 1 1 1
   exposedField SFRotation scaleOrientation 0 0 1 0
   exposedField SFVec3f center 0 0 0
-  field SFVec3f bboxCenter 0 0 0
-  field SFVec3f bboxSize -1 -1 -1
-  exposedField MFNode children [ ]
-  eventIn MFNode addChildren
-  eventIn MFNode removeChildren
-] {
-  Transform {
-    translation IS translation
-    rotation IS rotation
-    scale IS scale
-    scaleOrientation IS scaleOrientation
-    center IS center
-    bboxCenter IS bboxCenter
-    bboxSize IS bboxSize
-    children IS children
-    addChildren IS addChildren
-    removeChildren IS removeChildren
-  }
-}
-"""
+""" + _GROUPING_FIELDS, "Transform", ("translation", "rotation", "scale", "scaleOrientation",
+                                      "center", *_GROUPING)),
+])
 
 
 def _quote(s: str) -> str:
@@ -1210,15 +1173,13 @@ def save_hanim(motion, path, *, encoding: str | None = None, name: str | None = 
     from ..animation import Clip
     from ..motion import Motion
     from ..skeleton import Skeleton
+    from .formats import clip_skeleton
 
     p = Path(path)
     clip = None
     if isinstance(motion, Clip):
         clip = motion
-        sk = skeleton if skeleton is not None else clip.skeleton
-        if sk is None:
-            raise ManikinError(f"save_hanim of clip {clip.name!r}: pass skeleton= (the clip "
-                               "carries none)")
+        sk = clip_skeleton(clip, skeleton, "save_hanim")
         if not (isinstance(fps, (int, float)) and fps > 0 and math.isfinite(fps)):
             raise ManikinError(f"fps must be a positive number, got {fps!r}")
         motion = Motion(sk, sk.rest_rotations[None].copy(), sk.offsets[:1].copy(),
@@ -1226,8 +1187,7 @@ def save_hanim(motion, path, *, encoding: str | None = None, name: str | None = 
     if isinstance(motion, Motion) and motion.n_frames == 0:  # a skeleton-only file
         motion = motion.skeleton
     if isinstance(motion, Skeleton):
-        rest = motion.rest_pose()
-        motion = Motion(motion, rest.rotations[None], rest.root_position[None])
+        motion = Motion.rest(motion)
     if not isinstance(motion, Motion):
         raise ManikinError(f"save_hanim: expected a Motion, Skeleton or Clip, got "
                            f"{type(motion).__name__}")
