@@ -60,6 +60,7 @@ from ..errors import ParseError, ShapeError, SkeletonError
 from ..rotations.matrix import quat_from_matrix
 from ..rotations.quaternion import quat_apply, quat_from_axis_angle, quat_multiply
 from ..skeleton import EndSite, Joint, Pose, Skeleton
+from ._joint_values import joint_values
 from ._xml import parse_tree
 
 __all__ = ["load_mjcf", "parse_mjcf", "pose_from_qpos", "qpos_size", "reference_qpos",
@@ -701,15 +702,7 @@ def pose_from_qpos(skeleton: Skeleton, qpos) -> Pose:
     """
     js = _mjcf_joints(skeleton)
     nq = qpos_size(skeleton)
-    q = np.asarray(qpos, dtype=np.float64)
-    if q.ndim < 1 or q.shape[-1] != nq:
-        raise ShapeError(f"qpos: expected (..., {nq}), got {q.shape}")
-    if not np.all(np.isfinite(q)):
-        raise ShapeError("qpos: values must be finite")
-    batch = q.shape[:-1]
-    J = len(skeleton.names)
-    rot = np.broadcast_to(skeleton.rest_rotations, (*batch, J, 4)).copy()
-    trans = np.broadcast_to(skeleton.offsets, (*batch, J, 3)).copy()
+    q, rot, trans = joint_values(skeleton, qpos, nq, "qpos")
     for j in js:
         i = skeleton.index(j["body"])
         a = j["qposadr"]

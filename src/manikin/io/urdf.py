@@ -40,6 +40,7 @@ import numpy as np
 
 from ..errors import ParseError, ShapeError, SkeletonError, UnknownJointError
 from ..skeleton import Joint, Pose, Skeleton
+from ._joint_values import joint_values
 from ._limits import check_skeleton
 from ._xml import parse_tree
 
@@ -324,17 +325,9 @@ def joint_arrays(skeleton: Skeleton, q):
     Hinge: ``rest * exp(q axis)``; prismatic: translation ``offset + rest @ (axis q)``.
     """
     idx = _moving(skeleton)
-    a = np.asarray(q, dtype=np.float64)
-    if a.ndim < 1 or a.shape[-1] != len(idx):
-        raise ShapeError(f"q: expected (..., {len(idx)}) joint values, got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ShapeError("q: joint values must be finite")
+    a, rot, trans = joint_values(skeleton, q, len(idx), "q")
     from ..rotations.quaternion import quat_apply, quat_multiply
 
-    batch = a.shape[:-1]
-    J = len(skeleton.names)
-    rot = np.broadcast_to(skeleton.rest_rotations, (*batch, J, 4)).copy()
-    trans = np.broadcast_to(skeleton.offsets, (*batch, J, 3)).copy()
     for k, i in enumerate(idx):
         axis = skeleton.axes[i, 0]
         if skeleton.kinds[i] == "hinge":
