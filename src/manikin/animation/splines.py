@@ -300,7 +300,33 @@ def _thomas(lower, diag, upper, rhs):
     return x
 
 
-class CubicBezier(VectorInterpolator):
+class _BezierSegments:
+    """What the two Bezier interpolators share: two inner control points per segment
+    (``controls``) and a step / linear / bezier mode per segment (``segments``)."""
+
+    continuity = "C0; C1 with matched handles"
+
+    def __init__(self, times, values, controls=None, segments=None, *, name=None):
+        self._controls = controls
+        self._segments = segments
+        super().__init__(times, values, name=name)
+
+    def _check_segments(self) -> bool:
+        """Set ``segment_modes`` ``(K-1,)``; False when there is no segment (one key)."""
+        if self.n_keys < 2:
+            return False
+        self.segment_modes = _segment_modes(self._segments, self.n_keys - 1, self.name)
+        self.segment_modes.setflags(write=False)
+        return True
+
+    def _check_controls_shape(self, shape) -> None:
+        want = (self.n_keys - 1, 2, *self.value_shape)
+        if shape != want:
+            raise KeyframeError(f"{self.name + ': ' if self.name else ''}controls: expected "
+                                f"{want} (two inner control points per segment), got {shape}")
+
+
+class CubicBezier(_BezierSegments, VectorInterpolator):
     """Cubic Bezier segments in Rⁿ, each segment linear in time.
 
     ``controls``: ``(K-1, 2, ..., D)``, the two inner control points of each segment (the
@@ -315,13 +341,6 @@ class CubicBezier(VectorInterpolator):
     ``(p_i - in_i) / Δt_{i-1} == (out_i - p_i) / Δt_i`` (the automatic handles are).
     """
 
-    continuity = "C0; C1 with matched handles"
-
-    def __init__(self, times, values, controls=None, segments=None, *, name=None):
-        self._controls = controls
-        self._segments = segments
-        super().__init__(times, values, name=name)
-
     @classmethod
     def from_tangents(cls, times, values, tangents_in, tangents_out, segments=None, *,
                       name=None):
@@ -330,18 +349,11 @@ class CubicBezier(VectorInterpolator):
         return cls(times, values, _bezier_from_hermite(tmp), segments, name=name)
 
     def _validate(self):
-        K = self.n_keys
-        if K < 2:
+        if not self._check_segments():
             return
-        self.segment_modes = _segment_modes(self._segments, K - 1, self.name)
-        self.segment_modes.setflags(write=False)
         if self._controls is not None:
-            ctrl = check_values(self._controls, K - 1, self.name, what="controls")
-            want = (K - 1, 2, *self.value_shape)
-            if ctrl.shape != want:
-                raise KeyframeError(f"{self.name + ': ' if self.name else ''}controls: expected "
-                                    f"{want} (two inner control points per segment), "
-                                    f"got {ctrl.shape}")
+            ctrl = check_values(self._controls, self.n_keys - 1, self.name, what="controls")
+            self._check_controls_shape(ctrl.shape)
             ctrl.setflags(write=False)
             self.controls = ctrl
 
@@ -381,7 +393,7 @@ def _de_casteljau(b0, b1, b2, b3, h):
     return s(s(p01, p12, h), s(p12, p23, h), h)
 
 
-class RotationBezier(RotationInterpolator):
+class RotationBezier(_BezierSegments, RotationInterpolator):
     """Cubic Bezier curves on the rotation sphere, evaluated by De Casteljau with slerp.
 
     ``controls``: ``(K-1, 2, ..., 4)`` unit quaternions, the two inner control points of each
@@ -396,12 +408,8 @@ class RotationBezier(RotationInterpolator):
     and ``from_tangents`` handles are.
     """
 
-    continuity = "C0; C1 with matched handles"
-
     def __init__(self, times, rotations, controls=None, segments=None, *, name=None):
-        self._controls = controls
-        self._segments = segments
-        super().__init__(times, rotations, name=name)
+        super().__init__(times, rotations, controls, segments, name=name)
 
     @classmethod
     def from_tangents(cls, times, rotations, tangents_in, tangents_out, segments=None, *,
@@ -418,11 +426,9 @@ class RotationBezier(RotationInterpolator):
         return _rotation_catmull_rom(self, 0.0)
 
     def _validate(self):
-        K = self.n_keys
-        if K < 2:
+        if not self._check_segments():
             return
-        self.segment_modes = _segment_modes(self._segments, K - 1, self.name)
-        self.segment_modes.setflags(write=False)
+        K = self.n_keys
         c = self._controls
         if isinstance(c, tuple) and c and isinstance(c[0], str):
             m_in = check_values(c[1], K, self.name, what="incoming tangents")
@@ -435,12 +441,8 @@ class RotationBezier(RotationInterpolator):
                                         f", got {m.shape}")
             self._controls = ("tangents", m_in, m_out)
         elif c is not None:
-            want = (K - 1, 2, *self.value_shape)
             arr = np.asarray(c, dtype=np.float64)
-            if arr.shape != want:
-                raise KeyframeError(f"{self.name + ': ' if self.name else ''}controls: expected "
-                                    f"{want} (two inner control points per segment), "
-                                    f"got {arr.shape}")
+            self._check_controls_shape(arr.shape)
             ctrl = check_values(arr, K - 1, self.name, 4, "controls")
             n = np.sqrt(np.sum(ctrl * ctrl, axis=-1, keepdims=True))
             if np.any(np.abs(n - 1.0) > 1e-3):
