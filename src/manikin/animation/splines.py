@@ -147,11 +147,7 @@ class CatmullRom(CubicHermite):
     continuity = "C1"
 
     def __init__(self, times, values, alpha: float = 0.0, *, clamp: bool = False, name=None):
-        alpha = float(alpha)
-        if not 0.0 <= alpha <= 1.0:
-            raise KeyframeError(f"{name + ': ' if name else ''}alpha must be in [0, 1] "
-                                f"(0 uniform, 0.5 centripetal, 1 chordal), got {alpha}")
-        self.alpha = alpha
+        self.alpha = _catmull_rom_alpha(alpha, name)
         super().__init__(times, values, None, clamp=clamp, name=name)
 
     def _tangents(self):
@@ -161,6 +157,15 @@ class CatmullRom(CubicHermite):
         m[0] = d_next[0]
         m[-1] = d_prev[-1]
         return m, m.copy()
+
+
+def _catmull_rom_alpha(alpha, name) -> float:
+    """The Catmull-Rom parameter checked: 0 uniform, 0.5 centripetal, 1 chordal."""
+    alpha = float(alpha)
+    if not 0.0 <= alpha <= 1.0:
+        raise KeyframeError(f"{name + ': ' if name else ''}alpha must be in [0, 1] "
+                            f"(0 uniform, 0.5 centripetal, 1 chordal), got {alpha}")
+    return alpha
 
 
 def _catmull_rom_tangents(deltas, dt, alpha, chord):
@@ -540,11 +545,7 @@ class RotationCatmullRom(_RotationTangents):
     continuity = "C1"
 
     def __init__(self, times, rotations, alpha: float = 0.0, *, clamp: bool = False, name=None):
-        alpha = float(alpha)
-        if not 0.0 <= alpha <= 1.0:
-            raise KeyframeError(f"{name + ': ' if name else ''}alpha must be in [0, 1] "
-                                f"(0 uniform, 0.5 centripetal, 1 chordal), got {alpha}")
-        self.alpha = alpha
+        self.alpha = _catmull_rom_alpha(alpha, name)
         super().__init__(times, rotations, clamp=clamp, name=name)
 
     def _tangents(self):
