@@ -212,29 +212,26 @@ def geometry_angles(motion, name_map=None, up: str | None = None):
         Ry = np.swapaxes(_elementary(b, 2), -1, -2) @ np.swapaxes(_elementary(a, 0), -1, -2) @ R
         c = np.arctan2(Ry[:, 0, 2], Ry[:, 0, 0])
         out[("vl5", "X")], out[("vl5", "Z")], out[("vl5", "Y")] = a, b, c
+    def limb(frame, root, mid, end, upper, lower, hinge_axis, sign):
+        """A leg or an arm: the root joint's X / Z from the upper segment's direction in
+        ``frame``, the mid joint's hinge angle (times ``sign``) between the two segments."""
+        used.add(mid)
+        top = _unit(P(mid) - P(root), f"the {upper}")
+        a, b = _xz_of_direction(_local(frame, top), -1.0)
+        a, b = _nearer_limits(a, b, *box(root))
+        out[(root, "X")], out[(root, "Z")] = a, b
+        if have(end):
+            used.add(end)
+            bottom = _unit(P(end) - P(mid), f"the {lower}")
+            out[(mid, "X")] = sign * _signed_angle(top, bottom, hinge_axis)
+
     for side in ("l", "r"):
-        hip, knee, ankle = f"{side}_hip", f"{side}_knee", f"{side}_talocrural"
-        if have(knee):
-            used.add(knee)
-            thigh = _unit(P(knee) - P(hip), f"the {side} thigh")
-            a, b = _xz_of_direction(_local(pelvis, thigh), -1.0)
-            a, b = _nearer_limits(a, b, *box(hip))
-            out[(hip, "X")], out[(hip, "Z")] = a, b
-            if have(ankle):
-                used.add(ankle)
-                shank = _unit(P(ankle) - P(knee), f"the {side} shank")
-                out[(knee, "X")] = _signed_angle(thigh, shank, pelvis[:, :, 0])
-        sh, el, wr = f"{side}_shoulder", f"{side}_elbow", f"{side}_radiocarpal"
-        if thorax is not None and have(el):
-            used.add(el)
-            arm = _unit(P(el) - P(sh), f"the {side} upper arm")
-            a, b = _xz_of_direction(_local(thorax, arm), -1.0)
-            a, b = _nearer_limits(a, b, *box(sh))
-            out[(sh, "X")], out[(sh, "Z")] = a, b
-            if have(wr):
-                used.add(wr)
-                fore = _unit(P(wr) - P(el), f"the {side} forearm")
-                out[(el, "X")] = -_signed_angle(arm, fore, None)
+        if have(f"{side}_knee"):
+            limb(pelvis, f"{side}_hip", f"{side}_knee", f"{side}_talocrural", f"{side} thigh",
+                 f"{side} shank", pelvis[:, :, 0], 1.0)
+        if thorax is not None and have(f"{side}_elbow"):
+            limb(thorax, f"{side}_shoulder", f"{side}_elbow", f"{side}_radiocarpal",
+                 f"{side} upper arm", f"{side} forearm", None, -1.0)
     if thorax is not None and have("skullbase"):
         base = next((t for t in ("vt1", "vc4") if have(t)), None)
         if base is not None:
