@@ -369,6 +369,25 @@ def _metric_axes(fig_title, xlabel, logx=False):
     return fig, axes
 
 
+def _plot_metrics(axes, x, cells, kw) -> None:
+    """One curve of cells on each of the three metric axes (iterations, CPU time, success)."""
+    axes[0].plot(x, [max(c.median_iterations, 0.8) for c in cells], **kw)
+    axes[1].plot(x, [c.cpu_median_ms for c in cells], **kw)
+    axes[2].plot(x, [c.success for c in cells], **kw)
+
+
+def _save_metrics(fig, axes, path: Path) -> Path:
+    """The interactive budget line and the legend added, ``fig`` written to ``path``, closed."""
+    import matplotlib.pyplot as plt
+
+    axes[1].axhline(1e3 * INTERACTIVE_S, color="grey", lw=0.8)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def plot_study(study: Study, img: Path) -> dict[str, Path]:
     import matplotlib
 
@@ -390,15 +409,8 @@ def plot_study(study: Study, img: Path) -> dict[str, Path]:
             x = [c.dof for c in cells]
             kw = dict(color=color, marker=marker, linestyle=_DIST_LINE[distance],
                       label=method if distance == "far" else None)
-            axes[0].plot(x, [max(c.median_iterations, 0.8) for c in cells], **kw)
-            axes[1].plot(x, [c.cpu_median_ms for c in cells], **kw)
-            axes[2].plot(x, [c.success for c in cells], **kw)
-    axes[1].axhline(1e3 * INTERACTIVE_S, color="grey", lw=0.8)
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    files["dof"] = img / "ik-study-dof.png"
-    fig.savefig(files["dof"], dpi=90)
-    plt.close(fig)
+            _plot_metrics(axes, x, cells, kw)
+    files["dof"] = _save_metrics(fig, axes, img / "ik-study-dof.png")
     # 2. precision
     fig, axes = _metric_axes(f"IK vs requested precision ({study.precision_chain}, far targets)",
                              "tolerance (m)", logx=True)
@@ -410,17 +422,10 @@ def plot_study(study: Study, img: Path) -> dict[str, Path]:
             continue
         x = [c.tolerance for c in cells]
         kw = dict(color=color, marker=marker, label=method)
-        axes[0].plot(x, [max(c.median_iterations, 0.8) for c in cells], **kw)
-        axes[1].plot(x, [c.cpu_median_ms for c in cells], **kw)
-        axes[2].plot(x, [c.success for c in cells], **kw)
+        _plot_metrics(axes, x, cells, kw)
     for ax in axes:
         ax.invert_xaxis()
-    axes[1].axhline(1e3 * INTERACTIVE_S, color="grey", lw=0.8)
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    files["precision"] = img / "ik-study-precision.png"
-    fig.savefig(files["precision"], dpi=90)
-    plt.close(fig)
+    files["precision"] = _save_metrics(fig, axes, img / "ik-study-precision.png")
     # 3. error per pass
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for method, (ks, med) in study.passes.items():
