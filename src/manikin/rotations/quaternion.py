@@ -80,12 +80,7 @@ def quat_multiply(a, b) -> np.ndarray:
     Convention: ``i j = k``; as a rotation, ``b`` is applied first, then ``a``
     (``quat_apply(a b, p) == quat_apply(a, quat_apply(b, p))``), like ``A @ B`` on matrices.
     """
-    a = check_last(as_float_array(a, "a"), 4, "a")
-    b = check_last(as_float_array(b, "b"), 4, "b")
-    shape, dtype, (fa, fb) = flatten_batch((a, 1, "a"), (b, 1, "b"))
-    out = np.empty((fa.shape[0], 4), dtype)
-    kernels().multiply(fa, fb, out)
-    return out.reshape((*shape, 4))
+    return _pairwise("multiply", (a, "a", 4), (b, "b", 4), 4)
 
 
 def quat_apply(q, v) -> np.ndarray:
@@ -95,12 +90,17 @@ def quat_apply(q, v) -> np.ndarray:
 
     Convention: active rotation of column vectors, equal to ``matrix_from_quat(q) @ v``.
     """
-    q = check_last(as_float_array(q, "q"), 4, "q")
-    v = check_last(as_float_array(v, "v"), 3, "v")
-    shape, dtype, (fq, fv) = flatten_batch((q, 1, "q"), (v, 1, "v"))
-    out = np.empty((fq.shape[0], 3), dtype)
-    kernels().apply(fq, fv, out)
-    return out.reshape((*shape, 3))
+    return _pairwise("apply", (q, "q", 4), (v, "v", 3), 3)
+
+
+def _pairwise(kernel: str, first, second, width: int) -> np.ndarray:
+    """The batch kernel ``kernel`` over two broadcast arguments, each ``(value, name, last
+    dimension)``, into ``(..., width)``: the shapes checked and flattened, the kernel run."""
+    a, b = (check_last(as_float_array(x, name), n, name) for x, name, n in (first, second))
+    shape, dtype, (fa, fb) = flatten_batch((a, 1, first[1]), (b, 1, second[1]))
+    out = np.empty((fa.shape[0], width), dtype)
+    getattr(kernels(), kernel)(fa, fb, out)
+    return out.reshape((*shape, width))
 
 
 def quat_canonical(q) -> np.ndarray:
