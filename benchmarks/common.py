@@ -54,3 +54,8 @@ def publish(section: str, text: str, write: bool) -> str:
 
         replace_section(section, text)
     return text
+
+
+def publish_with_machine(section: str, lines: list[str], write: bool) -> str:
+    """``publish`` the Markdown ``lines`` followed by the description of the machine."""
+    return publish(section, "\n".join([*lines, "Machine:", "", machine_markdown(), ""]), write)

@@ -19,7 +19,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import machine_markdown, publish, table, time_call  # noqa: E402
+from common import publish, publish_with_machine, table, time_call  # noqa: E402
 
 import manikin  # noqa: E402
 from manikin.constraints import random_rotations  # noqa: E402
@@ -223,8 +223,7 @@ def main(write: bool = False) -> str:
                    "manikin / mj_kinematics", "pinocchio loop"], rows),
             "",
         ]
-    md += ["Machine:", "", machine_markdown(), ""]
-    return publish("MuJoCo", "\n".join(md), write)
+    return publish_with_machine("MuJoCo", md, write)
 
 
 if __name__ == "__main__":

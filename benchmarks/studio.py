@@ -13,7 +13,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from common import machine_markdown, publish, table, time_call  # noqa: E402
+from common import machine_markdown, publish_with_machine, table, time_call  # noqa: E402
 
 
 def clients_held(studio, state, n_clients: int = 8, seconds: float = 4.0) -> dict:
@@ -372,13 +372,8 @@ def main(write: bool = False) -> str:
         f"connected client, one edit every 60 ms): median {lat50 * 1e3:.1f} ms, 95th percentile",
         f"{lat95 * 1e3:.1f} ms (the issue's target: within 100 ms on the local machine).",
         "",
-        "Machine:",
-        "",
-        machine_markdown(),
-        "",
     ]
-    text = "\n".join(md)
-    return publish("Studio", text, write)
+    return publish_with_machine("Studio", md, write)
 
 
 def clients_main() -> str:
