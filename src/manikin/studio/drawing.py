@@ -51,6 +51,11 @@ class Placement:
         """Whether ``rotation`` is not the identity."""
         return bool(self.rotation[0] < 1.0 - 1e-15)
 
+    def key(self) -> tuple:
+        """Equal for placements that draw a figure at the same spot (a cache key of drawn
+        geometry: ``timeline.OnionSkins``)."""
+        return (self.scale, self.rotation.tobytes(), self.offset.tobytes())
+
     def to_world(self, points) -> np.ndarray:
         """Figure points ``(..., 3)`` (its units and frame) as drawn ``(..., 3)`` (metres)."""
         p = np.asarray(points, dtype=np.float64)

@@ -245,7 +245,7 @@ class OnionSkins:
         for name in [n for n in self.nodes if n not in want]:
             self.nodes.pop(name)[0].remove()
         for (fid, which), (fig, key) in want.items():
-            sig = (key, fig.skeleton, fig.placement.tobytes(), fig.display_scale)
+            sig = (key, fig.skeleton, fig.drawing.key())
             node = self.nodes.get((fid, which))
             if node is not None and node[1][0] is sig[0] and node[1][1] is sig[1] \
                     and node[1][2:] == sig[2:]:

@@ -26,6 +26,18 @@ class AnimatePanel(Panel):
         if fig is not None and fig.clip is not None:
             self._do(self.state.set_frame, fig.id, int(self.frame_slider.value))
 
+    def _show_clip(self, fig) -> None:
+        """The clip folder for the selected figure (``None``: none): shown with a loaded clip,
+        the frame slider spanning its frames."""
+        self.clip_folder.visible = fig is not None and fig.clip is not None
+        if fig is not None and fig.clip is not None:
+            self.frame_slider.max = max(fig.clip.n_frames - 1, 1)
+
+    def _refresh_frame(self, fig) -> None:
+        """The frame slider at the clip frame last applied."""
+        if fig.clip is not None and int(self.frame_slider.value) != fig.frame:
+            self.frame_slider.value = fig.frame
+
     def set_key(self):
         return self.timeline.set_key()
 

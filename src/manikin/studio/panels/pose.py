@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ..names import friendly_name
 from ..state import StudioError
 from .base import Panel
 
@@ -112,6 +113,28 @@ class PosePanel(Panel):
             if abs(shown - value) > 1e-9:
                 handle.value = shown
         return on_update
+
+    def _clear_pose(self) -> None:
+        """Nothing selected: no sliders."""
+        self._clear_dofs()
+        self.info.content = "No joint selected."
+
+    def _refresh_pose(self, fig, j: int, dofs) -> None:
+        """Show joint ``j`` of ``fig``: its DOF sliders (built by ``_build_dofs``) and the root
+        position at the kept values, and the line naming the joint and its angles."""
+        for dof, handle in zip(dofs, self._dof_handles, strict=False):
+            handle.value = _fmt(float(fig.angles[j, dof.index]), self.degrees)
+        if self._root_handle is not None:
+            self._root_handle.value = tuple(float(x) for x in fig.pose.root_position)
+        sk = fig.skeleton
+        unit = "°" if self.degrees else " rad"
+        values = ", ".join(f"{d.label} {_readout(float(fig.angles[j, d.index]), self.degrees)}"
+                           f"{unit}" for d in dofs) or "none"
+        info = (f"**{friendly_name(sk.names[j])}** (`{sk.names[j]}`) of *{fig.name}* — "
+                f"{sk.kinds[j]} joint, "
+                f"{len(dofs)} DOF: {values}")
+        if self.info.content != info:
+            self.info.content = info
 
     def _clear_dofs(self) -> None:
         for h in self._dof_handles:

@@ -14,7 +14,7 @@ from ..help import hotkey_text
 from ..ikdrag import IK_METHODS, IKDrag
 from ..interaction import BallDrag, JointGizmo, JointRings, SelectionMarker
 from ..menu import Menu3D
-from ..names import friendly_name, joint_option, option_joint
+from ..names import joint_option, option_joint
 from ..scene import ClientDisplay
 from ..state import StudioError, StudioState
 from .animate import AnimatePanel
@@ -22,7 +22,7 @@ from .base import _NONE
 from .figures import FiguresPanel
 from .files import FilesPanel
 from .ik import IKPanel
-from .pose import MODES, PosePanel, _fmt, _readout
+from .pose import MODES, PosePanel
 from .view import ViewPanel
 
 
@@ -181,11 +181,10 @@ class ClientSession(PosePanel, IKPanel, AnimatePanel, FiguresPanel, FilesPanel, 
                 return
             if fig is None:
                 if self._shown is not None or rebuild:
-                    self._clear_dofs()
-                    self.info.content = "No joint selected."
+                    self._clear_pose()
                     self.figure_dd.value = _NONE
                     self.joint_dd.options = [_NONE]
-                    self.clip_folder.visible = False
+                    self._show_clip(None)
                     self._shown = None
                 self._refresh_extra(None, None)
                 self._follow()
@@ -202,23 +201,9 @@ class ClientSession(PosePanel, IKPanel, AnimatePanel, FiguresPanel, FilesPanel, 
                 self.joint_dd.value = options[j]
                 self._build_dofs(fig, j, dofs)
                 self._shown = key
-                self.clip_folder.visible = fig.clip is not None
-                if fig.clip is not None:
-                    self.frame_slider.max = max(fig.clip.n_frames - 1, 1)
-            for dof, handle in zip(dofs, self._dof_handles, strict=False):
-                handle.value = _fmt(float(fig.angles[j, dof.index]), self.degrees)
-            if self._root_handle is not None:
-                self._root_handle.value = tuple(float(x) for x in fig.pose.root_position)
-            unit = "°" if self.degrees else " rad"
-            values = ", ".join(f"{d.label} {_readout(float(fig.angles[j, d.index]), self.degrees)}"
-                               f"{unit}" for d in dofs) or "none"
-            info = (f"**{friendly_name(sk.names[j])}** (`{sk.names[j]}`) of *{fig.name}* — "
-                    f"{sk.kinds[j]} joint, "
-                    f"{len(dofs)} DOF: {values}")
-            if self.info.content != info:
-                self.info.content = info
-            if fig.clip is not None and int(self.frame_slider.value) != fig.frame:
-                self.frame_slider.value = fig.frame
+                self._show_clip(fig)
+            self._refresh_pose(fig, j, dofs)
+            self._refresh_frame(fig)
             self._refresh_extra(fig, sel)
             self._follow()
 
