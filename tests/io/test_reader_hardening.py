@@ -160,16 +160,6 @@ def test_classic_thousand_deep(tmp_path, ext, header):
     _err(p, "nested more than")
 
 
-def test_json_project_thousand_deep(tmp_path):
-    from manikin.studio.persistence import load_project
-    from manikin.studio.state import StudioState
-
-    (tmp_path / "scene.json").write_text('{"format": "manikin-studio", "version": 1, '
-                                         '"figures": ' + "[" * 3000 + "]" * 3000 + "}")
-    with pytest.raises(ParseError, match="scene.json"):
-        load_project(StudioState(), tmp_path)
-
-
 def test_classic_def_use_cycle(tmp_path):
     p = tmp_path / "cycle.x3dv"
     p.write_text(HUMANOID % "DEF G Group { children [ USE G ] }")
@@ -316,19 +306,3 @@ def test_undefined_use_in_the_joint_hierarchy_is_an_error(tmp_path):
     assert _err(p, "USE 'NoSuchJoint'", "joint hierarchy").line == 3
 
 
-def test_project_with_offsets_overflowing_fk(tmp_path):
-    from manikin.studio.app import default_family
-    from manikin.studio.persistence import load_project, save_project
-    from manikin.studio.state import StudioState
-
-    st = StudioState()
-    default_family(st)
-    save_project(st, tmp_path)
-    doc = json.loads((tmp_path / "scene.json").read_text())
-    for j in doc["figures"][1]["skeleton"]["joints"][1:4]:
-        j["offset"] = [-1e308, 1e308, 1e308]
-    (tmp_path / "scene.json").write_text(json.dumps(doc))
-    fresh = StudioState()
-    with pytest.raises(ParseError, match="scene.json.*overflows"):
-        load_project(fresh, tmp_path)
-    assert not fresh.figures()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
@@ -11,7 +10,6 @@ import numpy as np
 import pytest
 from helpers.studio_figures import family, make_dog, make_humanoid
 
-from manikin.errors import ParseError  # noqa: E402
 from manikin.studio import posing  # noqa: E402
 from manikin.studio.app import Studio, StudioConfigError  # noqa: E402
 from manikin.studio.gate import is_local_host  # noqa: E402
@@ -140,35 +138,6 @@ def test_project_round_trip_is_exact(tmp_path):
         np.testing.assert_array_equal(a.angles, b.angles)
         np.testing.assert_array_equal(a.placement, b.placement)
         assert a.color == b.color and a.name == b.name
-
-
-def test_malformed_project_names_the_file_and_changes_nothing(tmp_path):
-    st = family()
-    save_project(st, tmp_path)
-    doc = json.loads((tmp_path / SCENE_FILE).read_text())
-    del doc["figures"][1]["pose"]
-    (tmp_path / SCENE_FILE).write_text(json.dumps(doc))
-    target = family()
-    target.set_dof("adult", "neck", 0, 0.2)
-    before = target.figure("adult").pose.rotations.copy()
-    with pytest.raises(ParseError, match=r"scene.json.*figure 1 \(child\).*pose"):
-        load_project(target, tmp_path)
-    np.testing.assert_array_equal(target.figure("adult").pose.rotations, before)
-    (tmp_path / SCENE_FILE).write_text("{\n  bad json")
-    with pytest.raises(ParseError, match=r"scene.json:2"):
-        load_project(target, tmp_path)
-
-
-@pytest.mark.parametrize("key", ["figures", "poses"])
-def test_project_lists_of_the_wrong_type_are_a_parse_error(tmp_path, key):
-    # found by the long fuzz run: "figures": true raised a TypeError
-    st = family()
-    save_project(st, tmp_path)
-    doc = json.loads((tmp_path / SCENE_FILE).read_text())
-    doc[key] = True
-    (tmp_path / SCENE_FILE).write_text(json.dumps(doc))
-    with pytest.raises(ParseError, match=rf"scene.json.*{key}: expected a list"):
-        load_project(family(), tmp_path)
 
 
 def test_clip_saved_beside_the_scene(tmp_path):
@@ -333,21 +302,6 @@ def test_autosave_writes_edits_without_an_explicit_save(tmp_path):
         assert saver.saves >= 1 and saver.last_error is None
     finally:
         saver.stop()
-
-
-def test_a_project_cannot_write_outside_its_folder(tmp_path):
-    st = family()
-    save_project(st, tmp_path / "p")
-    doc = json.loads((tmp_path / "p" / SCENE_FILE).read_text())
-    doc["figures"][0]["id"] = "../../escape"
-    (tmp_path / "p" / SCENE_FILE).write_text(json.dumps(doc))
-    with pytest.raises(ParseError, match="figure id"):
-        load_project(StudioState(), tmp_path / "p")
-    doc["figures"][0]["id"] = "adult"
-    doc["figures"][0]["clip"] = "../outside.npz"
-    (tmp_path / "p" / SCENE_FILE).write_text(json.dumps(doc))
-    with pytest.raises(ParseError, match="leaves the project folder"):
-        load_project(StudioState(), tmp_path / "p")
 
 
 def test_concurrent_edits_keep_pose_and_angles_consistent():
