@@ -53,6 +53,18 @@ def newest_session(studio, known=()):
                                  None), what="a client session")
 
 
+def open_sessions(browser, studio, cheap=(True, True)):
+    """One page per entry of ``cheap`` (``open_page``'s flag) on ``studio``, each waited for
+    until its session exists: ``[(context, page, session), ...]`` in opening order."""
+    out, known = [], set()
+    for c in cheap:
+        ctx, page = open_page(browser, studio.url, cheap=c)
+        session = newest_session(studio, known=known)
+        known.add(session.client.client_id)
+        out.append((ctx, page, session))
+    return out
+
+
 def slider_input(page, handle):
     return page.locator(f'[id="{handle._impl.uuid}"]').locator("xpath=..").locator(
         ".mantine-NumberInput-input")

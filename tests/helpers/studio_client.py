@@ -10,6 +10,7 @@ import subprocess
 import sys
 import threading
 import time
+from contextlib import contextmanager
 
 from helpers.waiting import wait_for
 
@@ -86,3 +87,15 @@ def client_session(studio, client):
     cid = max(set(studio.sessions) - known)
     wait_for(lambda: cid in studio.uploads, what="the upload guard")
     return studio.sessions[cid], studio.uploads.get(cid)
+
+
+@contextmanager
+def connected_session(studio):
+    """A protocol ``Client`` of ``studio`` that said hello, with its session and upload guard:
+    ``(client, session, guard)``; the client is closed afterwards."""
+    client = Client(studio.port, studio.auth_headers())
+    try:
+        session, guard = client_session(studio, client)
+        yield client, session, guard
+    finally:
+        client.close()

@@ -20,6 +20,7 @@ from helpers.studio_browser import (
     framed_camera,
     newest_session,
     open_page,
+    open_sessions,
     project_to_pixels,
     slider_input,
     slider_value,
@@ -200,10 +201,7 @@ def test_ring_drag_turns_one_dof_and_stops_at_the_limit(browser, studio):
 
 
 def test_second_browser_sees_the_first_ones_edit(browser, studio):
-    ctx1, page1 = open_page(browser, studio.url)
-    s1 = newest_session(studio)
-    ctx2, page2 = open_page(browser, studio.url)
-    s2 = newest_session(studio, known={s1.client.client_id})
+    (ctx1, page1, s1), (ctx2, page2, s2) = open_sessions(browser, studio)
     try:
         fig = studio.state.figure("child")
         j = fig.skeleton.index("l_shoulder")

@@ -14,6 +14,7 @@ from helpers.studio_browser import (
     framed_camera,
     newest_session,
     open_page,
+    open_sessions,
     project_to_pixels,
     slider_input,
 )
@@ -257,10 +258,7 @@ def test_keys_play_export_and_a_bad_upload(browser, studio, tmp_path):
 
 
 def test_avatar_claim_shows_the_owner_and_blocks_others(browser, studio):
-    ctx1, page1 = open_page(browser, studio.url)
-    s1 = newest_session(studio)
-    ctx2, page2 = open_page(browser, studio.url)
-    s2 = newest_session(studio, known={s1.client.client_id})
+    (ctx1, page1, s1), (ctx2, page2, s2) = open_sessions(browser, studio)
     try:
         fig = studio.state.figure("dog")
         j = int(np.flatnonzero(np.array(fig.skeleton.n_axes) > 0)[1])

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.studio_figures import family_state
 
 from manikin.errors import ParseError
-from manikin.studio.app import default_family
 from manikin.studio.live import (
     MAX_MESSAGE,
     TRACKERS,
@@ -39,9 +39,7 @@ def walk() -> TrackerRecording:
 
 @pytest.fixture
 def state():
-    st = StudioState()
-    default_family(st)
-    return st
+    return family_state()
 
 
 def tracker_world(fig, rec: TrackerRecording, i: int, names=None) -> dict:
@@ -219,8 +217,7 @@ def test_trackers_are_relative_to_the_figures_spot_and_drawn_scale(walk):
     in metres from its spot."""
     from manikin.studio.live import tracker_targets
 
-    st = StudioState()
-    default_family(st)
+    st = family_state()
     fig = st.figure("adult")
     from dataclasses import replace
 
@@ -288,17 +285,6 @@ def test_a_recording_replays_its_rows_in_order_looping(state):
 
 # ---- the /drive websocket, behind the studio's gate -----------------------------------------
 viser = pytest.importorskip("viser")
-
-
-@pytest.fixture(scope="module")
-def studio():
-    from manikin.studio.app import Studio
-
-    st = StudioState()
-    default_family(st)
-    s = Studio(st, port=0).start()
-    yield s
-    s.stop()
 
 
 def drive_url(studio) -> str:

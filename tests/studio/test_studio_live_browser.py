@@ -21,10 +21,8 @@ from helpers.studio_browser import (
 )
 from helpers.waiting import wait_for
 
-from manikin.studio.app import Studio, default_family  # noqa: E402
 from manikin.studio.live import load_tracker_csv  # noqa: E402
 from manikin.studio.scene import display_points  # noqa: E402
-from manikin.studio.state import StudioState  # noqa: E402
 
 pytest.importorskip("viser")
 WALK = Path(__file__).parents[1] / "data" / "trackers" / "cmu_12_01_walk_trackers.csv"
@@ -79,16 +77,7 @@ def crop(png, client, fig):
     return img[y0:y1, x0:x1]
 
 
-@pytest.fixture(scope="module")
-def studio():
-    st = StudioState()
-    default_family(st)
-    s = Studio(st, port=0).start()
-    yield s
-    s.stop()
-
-
-def test_a_second_browser_sees_the_avatar_driven_from_the_first(browser, studio):  # noqa: F811
+def test_a_second_browser_sees_the_avatar_driven_from_the_first(browser, studio):
     rec = load_tracker_csv(WALK)
     studio.drive("adult", rec.trackers(0), time=-1.0)  # the solver's first call loads its code
     wait_for(lambda: studio.live.solved == 1, timeout=120, what="a first solve")

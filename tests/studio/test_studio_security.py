@@ -16,7 +16,7 @@ import zlib
 from pathlib import Path
 
 import pytest
-from helpers.studio_client import Client, client_session, start
+from helpers.studio_client import Client, connected_session, start
 from helpers.waiting import wait_for
 
 viser = pytest.importorskip("viser")
@@ -188,9 +188,7 @@ def still_responsive(studio) -> None:
 
 
 def test_a_200_mb_upload_is_refused_before_it_is_received(studio):
-    c = Client(studio.port, studio.auth_headers())
-    try:
-        session, guard = client_session(studio, c)
+    with connected_session(studio) as (c, session, guard):
         before = rss_mb()
         part = bytes(512 * 1024)
         n = 400  # 200 MB, in the viser client's 512 KB parts
@@ -204,14 +202,10 @@ def test_a_200_mb_upload_is_refused_before_it_is_received(studio):
         still_responsive(studio)
         assert guard.in_flight == 0 and not session.client.gui._current_file_upload_states
         assert rss_mb() - before < 120  # the 200 MB never stayed in the server
-    finally:
-        c.close()
 
 
 def test_an_upload_that_sends_more_than_it_declared_is_cut_off(studio):
-    c = Client(studio.port, studio.auth_headers())
-    try:
-        session, guard = client_session(studio, c)
+    with connected_session(studio) as (c, session, guard):
         part = bytes(512 * 1024)
         tid = start_upload(c, session, "liar.bvh", 1000, 1)
         for _ in range(40):  # declares 1000 bytes, sends 20 MB (repeats of part 0)
@@ -222,14 +216,10 @@ def test_an_upload_that_sends_more_than_it_declared_is_cut_off(studio):
         wait_for(lambda: guard.in_flight == 0, what="the transfer dropped")
         assert not session.client.gui._current_file_upload_states
         still_responsive(studio)
-    finally:
-        c.close()
 
 
 def test_an_upload_that_never_ends_is_dropped(studio):
-    c = Client(studio.port, studio.auth_headers())
-    try:
-        session, guard = client_session(studio, c)
+    with connected_session(studio) as (c, session, guard):
         tid = start_upload(c, session, "slow.bvh", 1024 * 1024, 2)
         send_part(c, session, tid, 0, bytes(512 * 1024))  # ... and never the second part
         wait_for(lambda: guard.in_flight == 1, what="the transfer under way")
@@ -238,8 +228,6 @@ def test_an_upload_that_never_ends_is_dropped(studio):
         assert "stopped before it was complete" in session.last_notice[1]
         assert guard.in_flight == 0 and not session.client.gui._current_file_upload_states
         still_responsive(studio)
-    finally:
-        c.close()
 
 
 def gzip_bomb(expanded: int) -> bytes:
@@ -256,9 +244,7 @@ def gzip_bomb(expanded: int) -> bytes:
 def test_a_gzip_bomb_is_measured_by_what_it_expands_to(studio):
     bomb = gzip_bomb(200 * 2**20)
     assert len(bomb) < 1 * 2**20
-    c = Client(studio.port, studio.auth_headers())
-    try:
-        session, guard = client_session(studio, c)
+    with connected_session(studio) as (c, session, guard):
         parts = [bomb[i:i + 512 * 1024] for i in range(0, len(bomb), 512 * 1024)]
         tid = start_upload(c, session, "bomb.wrl", len(bomb), len(parts))
         for i, p in enumerate(parts):
@@ -269,8 +255,6 @@ def test_a_gzip_bomb_is_measured_by_what_it_expands_to(studio):
         wait_for(lambda: session.upload_btn.value is None,  # the upload's bytes are let go
                  what="the upload button to drop its bytes")
         still_responsive(studio)
-    finally:
-        c.close()
 
 
 def test_a_small_gzip_upload_still_imports(studio, tmp_path):
@@ -279,15 +263,13 @@ def test_a_small_gzip_upload_still_imports(studio, tmp_path):
     if wrl is None:
         pytest.skip("no VRML file in tests/data")
     data = gzip.compress(wrl.read_bytes())
-    c = Client(studio.port, studio.auth_headers())
     try:
-        session, guard = client_session(studio, c)
-        tid = start_upload(c, session, wrl.name, len(data), 1)
-        send_part(c, session, tid, 0, data)
-        wait_for(lambda: f"Imported `{wrl.name}`" in session.exchange_md.content
-                 or "failed" in session.exchange_md.content, what="the import")
-        assert f"Imported `{wrl.name}`" in session.exchange_md.content
+        with connected_session(studio) as (c, session, guard):
+            tid = start_upload(c, session, wrl.name, len(data), 1)
+            send_part(c, session, tid, 0, data)
+            wait_for(lambda: f"Imported `{wrl.name}`" in session.exchange_md.content
+                     or "failed" in session.exchange_md.content, what="the import")
+            assert f"Imported `{wrl.name}`" in session.exchange_md.content
     finally:
-        c.close()
         for f in studio.state.figures():
             studio.state.remove_figure(f.id)

@@ -10,19 +10,15 @@ from helpers.studio_browser import (
     ARTIFACTS,
     figure_pixels,
     framed_camera,
-    newest_session,
-    open_page,
+    open_sessions,
 )
 from helpers.waiting import wait_for
 
 pytest.importorskip("viser")
 
 
-def test_tabs_help_and_a_display_of_ones_own(browser, studio):  # noqa: F811
-    ctx1, page1 = open_page(browser, studio.url, cheap=False)
-    s1 = newest_session(studio)
-    ctx2, page2 = open_page(browser, studio.url)
-    s2 = newest_session(studio, known={s1.client.client_id})
+def test_tabs_help_and_a_display_of_ones_own(browser, studio):
+    (ctx1, page1, s1), (ctx2, page2, s2) = open_sessions(browser, studio, cheap=(False, True))
     try:
         for role, name in (("tab", "Pose"), ("tab", "Help"), ("combobox", "Mode")):
             page1.get_by_role(role, name=name).first.wait_for(timeout=30000)
