@@ -58,6 +58,16 @@ def perpendiculars(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v, np.cross(u, v)
 
 
+def is_ancestor(parents, a: int, b: int) -> bool:
+    """Whether joint ``a`` is above joint ``b`` (``b`` is in ``a``'s subtree, ``b != a``)."""
+    k = int(parents[b])
+    while k >= 0:
+        if k == a:
+            return True
+        k = int(parents[k])
+    return False
+
+
 @dataclass
 class Chain:
     """Joints from body ``A`` (exclusive; −1 is the world) to body ``B`` (inclusive).

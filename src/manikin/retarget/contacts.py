@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..rotations import quat_apply, quat_conjugate, quat_multiply
-from .chains import quat_between, quat_exp_axis
+from .chains import is_ancestor, quat_between, quat_exp_axis
 
 #: contact thresholds for a leg of 0.85 m (scaled with the capture's leg length)
 CONTACT_HEIGHT = 0.05  # metres above the point's standing height
@@ -163,7 +163,7 @@ def pin_limb(solver, trig, side, kind, pts, contact, which, wr, wp, root, rh_t, 
         if not solver.limits:
             lo, hi = -np.inf, np.inf
     below = sorted(B for B, ch in solver.chains.items()
-                   if B != B_lower and _under(sk.parents, B, B_lower))
+                   if B != B_lower and is_ancestor(sk.parents, B_lower, B))
     g = goal[F] - root[F]
     for _ in range(2):
         h = _point_positions(wr[F], wp[F], p_top)
@@ -178,12 +178,3 @@ def pin_limb(solver, trig, side, kind, pts, contact, which, wr, wp, root, rh_t, 
         wrF, wpF = forward_kinematics(sk, solver.L[F], np.zeros(3))
         wr[F], wp[F] = wrF, wpF
     return wr, wp
-
-
-def _under(parents, j, ancestor) -> bool:
-    k = int(parents[j])
-    while k >= 0:
-        if k == ancestor:
-            return True
-        k = int(parents[k])
-    return False

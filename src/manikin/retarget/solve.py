@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import ManikinError
 from ..rotations import quat_apply, quat_conjugate, quat_multiply
-from .chains import Chain, local_rotations, quat_between, solve_chain
+from .chains import Chain, is_ancestor, local_rotations, quat_between, solve_chain
 
 #: (low, high, metres per unit, label): plausible figure sizes (largest rest-pose extent) per unit
 UNIT_RANGES = (
@@ -842,7 +842,7 @@ def _personalised(trig, smap, rest_s):
                     new_pos[k] = new_pos[a] + f * (wp0[k] - wp0[a])
                 new_pos[j] = new_pos[a] + v_new
                 continue
-        if not any(_is_ancestor(parents, j, m) for m in mapped):  # not between mapped joints
+        if not any(is_ancestor(parents, j, m) for m in mapped):  # not between mapped joints
             new_pos[j] = new_pos[p] + (wp0[j] - wp0[p])
     joints = []
     for j, jt in enumerate(tsk.joints):
@@ -883,15 +883,6 @@ def _personalised(trig, smap, rest_s):
 
     return replace(trig, skeleton=new, points={r: point(p) for r, p in trig.points.items()},
                    axial_points=tuple(point(p) for p in trig.axial_points))
-
-
-def _is_ancestor(parents, a, b) -> bool:
-    k = int(parents[b])
-    while k >= 0:
-        if k == a:
-            return True
-        k = int(parents[k])
-    return False
 
 
 def _is_limb(trig, j) -> bool:
