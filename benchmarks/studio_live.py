@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import machine_markdown, publish, table  # noqa: E402
+from common import publish_with_machine, table  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 WALK = ROOT / "tests/data/trackers/cmu_12_01_walk_trackers.csv"
@@ -247,7 +247,7 @@ def main(write: bool = False, quick: bool = False) -> str:
              f"{r['shown']} ({100 * r['shown'] / r['sent']:.0f} %)", f"{r['updates']:.0f}",
              f"{r['n']}" + (f" (+{r['ambiguous']} ambiguous)" if r["ambiguous"] else ""),
              f"{r['median'] * 1e3:.1f}", f"{r['p95'] * 1e3:.1f}"] for r in results]
-    md = "\n".join([
+    md = [
         "## Live avatars",
         "",
         "`python benchmarks/studio_live.py` — a real `manikin studio` process (the default",
@@ -275,12 +275,8 @@ def main(write: bool = False, quick: bool = False) -> str:
               [[p, f"{r['solved']} of {n}", f"{r['stored'] * 1e3:.1f}",
                 f"{r['solve'] * 1e3:.1f}"] for p, r in server.items()]),
         "",
-        "Machine:",
-        "",
-        machine_markdown(),
-        "",
-    ])
-    return publish("Live avatars", md, write)
+    ]
+    return publish_with_machine("Live avatars", md, write)
 
 
 if __name__ == "__main__":
