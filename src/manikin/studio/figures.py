@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ManikinError
-from ..io.formats import STUDIO_FORMATS, Z_UP_TO_Y_UP
+from ..io.formats import FORMATS, STUDIO_FORMATS, Z_UP_TO_Y_UP, load
 from .drawing import Placement, WorldPose
 from .state import StudioState
 
@@ -62,31 +62,19 @@ def read_figure_file(path, *, allow_external: bool = True):
     ext = path.suffix.lower()
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such file")
-    clip, rotation, skeleton, pose = None, (1.0, 0.0, 0.0, 0.0), None, None
-    if ext == ".bvh":
-        from ..io.bvh import load_bvh
-
-        clip = load_bvh(path)
-    elif ext in (".x3d", ".x3dv", ".wrl"):
-        from ..io.hanim import load_hanim
-
-        clip = load_hanim(path)
-    elif ext in (".gltf", ".glb"):
-        from ..io.gltf import load_gltf
-
-        clip = load_gltf(path, allow_external=allow_external)
-    elif ext == ".urdf":
-        from ..io.urdf import load_urdf
-
-        skeleton = load_urdf(path)
+    fmt = FORMATS.get(ext)
+    if fmt is None or not fmt.studio:
+        raise StudioConfigError(f"{path}: cannot load {ext or 'files without an extension'} "
+                                f"files (the studio reads {', '.join(STUDIO_FORMATS)})")
+    loaded = load(path, allow_external=allow_external)
+    clip, rotation, pose = None, (1.0, 0.0, 0.0, 0.0), None
+    if fmt.kind == "robot":
+        skeleton = loaded
         if skeleton.metadata.get("up", "Z") == "Z":
             rotation = Z_UP_TO_Y_UP
     else:
-        raise StudioConfigError(f"{path}: cannot load {ext or 'files without an extension'} "
-                                f"files (the studio reads {', '.join(STUDIO_FORMATS)})")
-    if clip is not None:
-        skeleton = clip.skeleton
-        if ext != ".bvh" and clip.n_frames == 1:  # a static humanoid: just its pose
+        clip, skeleton = loaded, loaded.skeleton
+        if fmt.kind == "figure" and clip.n_frames == 1:  # a static humanoid: just its pose
             clip, pose = None, clip.pose(0)
     return skeleton, clip, pose, rotation
 
