@@ -36,14 +36,9 @@ def load_source(source: str):
         if suffix not in _FILE_SUFFIXES:
             raise ManikinError(f"{source}: unknown file type {suffix or '(no suffix)'!r}; "
                                f"readable: {', '.join(_FILE_SUFFIXES)}")
-        if suffix == ".bvh":  # the reader this command was built with: no detour
-            from ..io.bvh import load_bvh
+        from ..io.formats import load
 
-            result = load_bvh(p)
-        else:
-            from ..io.formats import load
-
-            result = load(p)
+        result = load(p)
         kind = suffix.lstrip(".")
     else:
         if os.sep in source or "/" in source:

@@ -145,13 +145,13 @@ def target_rig(target="adult", *, stature: float | None = None) -> TargetRig:
 
     stature: metres, for the H-Anim figures (default 1.75 adult, 1.15 child).
     """
+    from ..io.formats import READ_FORMATS
     from ..skeleton import Skeleton
 
     label = (target.name or "skeleton") if isinstance(target, Skeleton) else Path(str(target)).name
     if isinstance(target, Skeleton):
         sk = target
-    elif isinstance(target, (str, Path)) and Path(target).suffix.lower() in (
-            ".urdf", ".xml", ".mjcf", ".bvh", ".gltf", ".glb", ".x3d", ".x3dv", ".wrl"):
+    elif isinstance(target, (str, Path)) and Path(target).suffix.lower() in READ_FORMATS:
         sk = _load_target_file(Path(target))
     else:
         sk = _figure(str(target), stature)
