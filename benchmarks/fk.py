@@ -181,7 +181,8 @@ def bench_latency(rows_out: list) -> None:
         model = manikin.FKModel(sk)
         t_prep = time_call(lambda model=model, q=q, root=root: model(q, root), repeats=7,
                            clock=CPU)
-        assert np.array_equal(model(q, root)[1], manikin.forward_kinematics(sk, q, root)[1])
+        model(q, root)
+        assert np.array_equal(model.world_positions, manikin.forward_kinematics(sk, q, root)[1])
         row = [label, str(sk.dof), str(len(sk.names)), f"{t_m * 1e6:.2f}",
                f"{t_prep * 1e6:.2f}", f"{t_np * 1e6:.1f}"]
         if pin is not None:

@@ -155,53 +155,46 @@ def _batch_args(skeleton: Skeleton, rotations, root_positions, translations):
     return batch, (skeleton.parents, offsets, rot_flat, root_flat, trans_flat, use_t)
 
 
-class FKModel:
+class FKModel(functools.partial):
     """Forward kinematics prepared for one skeleton, with reused output buffers (as
     pinocchio's ``Model`` / ``Data`` pair): the cheapest call for one pose at a time.
 
-    ``model(rotations (J, 4), root_position (3,))`` computes into ``model.world (J, 7)``
-    (world wxyz, then xyz, per joint) and returns ``(world_rotations (J, 4), world_positions
-    (J, 3))``: views of it that the next call overwrites (copy them to keep them). The same
-    bits as ``forward_kinematics``; no translations. Writeable C-contiguous float64 inputs take
-    the fast path (one compiled call, nothing allocated, shapes checked inside it); anything
-    else of those shapes is converted first; other shapes raise ``ShapeError``.
+    ``model(rotations (J, 4), root_position (3,))`` computes one pose into ``model.world
+    (J, 7)`` (world wxyz, then xyz, per joint), read through the views ``model.world_rotations
+    (J, 4)`` and ``model.world_positions (J, 3)``; like pinocchio's ``forwardKinematics`` it
+    returns ``None`` and the next call overwrites the views (copy them to keep them). The same
+    bits as ``forward_kinematics``; no translations. The call is one compiled function bound to
+    the model's buffer, with no Python in between: it takes float64 arrays of those dimensions
+    (any layout, read-only too), raises ``ShapeError`` (nothing written) for other lengths and
+    numba's ``TypeError`` for anything else (lists, float32 or integer arrays, other
+    dimensions: convert with ``np.asarray(x, np.float64)``).
     """
 
-    def __init__(self, skeleton: Skeleton):
+    def __new__(cls, skeleton: Skeleton):
         J = skeleton.parents.shape[0]
         buffer = np.zeros((J, _fk.PREPARED_COLUMNS))
         buffer[:, 7:10] = skeleton.offsets
         buffer[:, 10] = skeleton.parents
+        self = super().__new__(cls, _prepared_kernel(), buffer)
         self.skeleton = skeleton
         self.world = buffer[:, :7]
         self.world_rotations = buffer[:, :4]
         self.world_positions = buffer[:, 4:7]
-        self._buffer = buffer
-        self._result = (self.world_rotations, self.world_positions)
-        kernel = _fk.fk_prepared
-        kernel(buffer, np.array(skeleton.rest_rotations, order="C"), skeleton.offsets[0].copy())
-        # the one signature: a call with other types raises TypeError (caught below) instead
-        # of compiling a new specialisation
-        kernel.disable_compile()
-        self._compute = functools.partial(kernel, buffer)
+        self(np.array(skeleton.rest_rotations, order="C"), skeleton.offsets[0].copy())
+        return self
 
-    def __call__(self, rotations, root_position):
-        try:
-            if not self._compute(rotations, root_position):
-                return self._result
-        except TypeError:  # not writeable C-contiguous float64 arrays
-            pass
-        return self._converted_call(rotations, root_position)
+    def __repr__(self) -> str:
+        return f"FKModel({len(self.skeleton.names)} joints)"
 
-    def _converted_call(self, rotations, root_position):
-        J = self._buffer.shape[0]
-        rot = _float_array(rotations, "FKModel: rotations")
-        root = _float_array(root_position, "FKModel: root_position")
-        if rot.shape != (J, 4) or root.shape != (3,):
-            raise ShapeError(f"FKModel: expected rotations ({J}, 4) and root_position (3,), "
-                             f"got {rot.shape} and {root.shape}")
-        self._compute(np.array(rot, _F64, order="C"), np.array(root, _F64, order="C"))
-        return self._result
+
+@functools.cache
+def _prepared_kernel():
+    """``_fk.fk_prepared`` compiled (or loaded from numba's cache) for its one signature,
+    compiling disabled: a call with other types raises ``TypeError`` instead of compiling."""
+    kernel = _fk.fk_prepared
+    kernel.compile(_fk.PREPARED_SIGNATURE)
+    kernel.disable_compile()
+    return kernel
 
 
 def _check_out(a, shape, dtype, name) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..errors import ShapeError
 from .quat import q_mul, q_rotate
 
 
@@ -90,18 +91,30 @@ def empty_translations(dtype) -> np.ndarray:
 #: Columns of a prepared model's buffer ``(J, 11)``: world wxyz, world xyz, offset xyz, parent.
 PREPARED_COLUMNS = 11
 
+#: The one signature ``fk_prepared`` is compiled for (``FKModel`` then disables compiling): the
+#: buffer, then any float64 arrays (J, 4) and (3,) (every layout, writeable or not, converts to
+#: these read-only ones without a copy). One signature: numba's dispatch with two or more costs
+#: ~0.1-0.2 µs more a call, as much as the computation of a short chain.
+PREPARED_SIGNATURE = nb.void(nb.types.Array(nb.float64, 2, "C"),
+                             nb.types.Array(nb.float64, 2, "A", readonly=True),
+                             nb.types.Array(nb.float64, 1, "A", readonly=True))
+
 
 # ``_nrt=False``: the kernel allocates nothing, so its arguments are unboxed without numba's
 # reference-counted wrappers (one allocation per array argument saved, ~0.2 µs a call); the GIL
-# is kept: releasing and taking it back costs more (~0.3 µs) than this kernel's work.
+# is kept: releasing and taking it back costs more (~0.3 µs) than this kernel's work. Three
+# arguments, nothing returned: each further argument costs ~0.05-0.1 µs of dispatch and
+# unboxing, more than the whole computation of a short chain.
 @nb.njit(cache=True, _nrt=False)
 def fk_prepared(model, rotations, root_position):  # pragma: no cover - compiled
     """One pose into the prepared buffer ``model (J, 11)`` (world wxyz, world xyz, then the
     joint's offset and parent index (as a float), read only). ``rotations (J, 4)``,
-    ``root_position (3,)``. Returns 0, or 1 (nothing written) when a shape does not match."""
+    ``root_position (3,)``; raises ``ShapeError`` (nothing written) when a shape does not
+    match."""
     J = model.shape[0]
     if rotations.shape[0] != J or rotations.shape[1] != 4 or root_position.shape[0] != 3:
-        return 1
+        raise ShapeError("FKModel: expected rotations (J, 4) for the model's J joints and "
+                         "root_position (3,)")
     for c in range(4):
         model[0, c] = rotations[0, c]
     for c in range(3):
@@ -119,7 +132,6 @@ def fk_prepared(model, rotations, root_position):  # pragma: no cover - compiled
         model[j, 4] = model[p, 4] + v[0]
         model[j, 5] = model[p, 5] + v[1]
         model[j, 6] = model[p, 6] + v[2]
-    return 0
 
 
 @nb.njit(cache=True, nogil=True)
