@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,8 +41,8 @@ def forward_kinematics(skeleton: Skeleton, rotations, root_positions, translatio
     translations: ``(..., J, 3)`` local translations that replace the offsets, or ``None``.
     out: optional ``(world_rotations, world_positions)`` C-contiguous arrays of the result's
         shape and dtype to write into (saves the allocation when called in a loop).
-    threads: split a large batch over up to this many of numba's threads (the same bits as
-        one thread); ``None``: one.
+    threads: split a large batch over up to this many threads (the calling one and a shared
+        pool; the same bits as one thread); ``None``: one.
     Returns ``(world_rotations (..., J, 4), world_positions (..., J, 3))`` in the dtype of
     ``rotations`` (float64 unless float32 is given).
     """
@@ -71,18 +72,17 @@ def forward_kinematics(skeleton: Skeleton, rotations, root_positions, translatio
     else:
         out_r, out_p = (_check_out(o, (*batch, J, k), dtype, name).reshape(n, J, k)
                         for o, k, name in zip(out, (4, 3), ("out[0]", "out[1]"), strict=True))
-    if _threads(threads, n) > 1:
-        _fk.fk_batch_threads(*args, out_r, out_p)
-    else:
-        _fk.fk_batch(*args, out_r, out_p)
+    _run(_fk.fk_batch, args, (out_r, out_p), _threads(threads, n))
     return out_r.reshape(*batch, J, 4), out_p.reshape(*batch, J, 3)
 
 
 def forward_positions(skeleton: Skeleton, rotations, root_positions, translations=None, *,
                       out=None, threads: int | None = None) -> np.ndarray:
-    """World positions ``(..., J, 3)`` of every joint: ``forward_kinematics(...)[1]`` with the
-    same bits, faster (the world rotations are never written out). Arguments as
-    ``forward_kinematics``; ``out`` one ``(..., J, 3)`` array."""
+    """World positions ``(..., J, 3)`` of every joint: ``forward_kinematics(...)[1]``, faster
+    (the world rotations are never written out, those of joints without children never
+    computed, and multiplies and adds fused where the CPU can: equal to it up to rounding,
+    ~1e-15 relative, not bit for bit). Arguments as ``forward_kinematics``; ``out`` one
+    ``(..., J, 3)`` array."""
     J = skeleton.parents.shape[0]
     batch, args = _batch_args(skeleton, rotations, root_positions, translations)
     n = args[2].shape[0]
@@ -90,28 +90,56 @@ def forward_positions(skeleton: Skeleton, rotations, root_positions, translation
         out_p = np.empty((n, J, 3), args[2].dtype)
     else:
         out_p = _check_out(out, (*batch, J, 3), args[2].dtype, "out").reshape(n, J, 3)
-    if _threads(threads, n) > 1:
-        _fk.positions_batch_threads(*args, out_p)
-    else:
-        _fk.positions_batch(*args, out_p)
+    _run(_fk.positions_batch, args, (out_p,), _threads(threads, n))
     return out_p.reshape(*batch, J, 3)
 
 
+#: poses per task at least, when a batch is split over threads
+_MIN_TASK = 512
+#: tasks per thread: the threads take the next task until none is left, so a thread that the
+#: machine's other work slows down takes fewer
+_TASKS_PER_THREAD = 4
+
+
 def _threads(threads, n: int) -> int:
-    """Threads for a batch of ``n`` poses: ``threads`` (None or 1: one), at most numba's pool
-    and one per ``_fk.CHUNK`` poses; sets numba's thread count (numba keeps it per calling
-    thread)."""
+    """Threads for a batch of ``n`` poses: ``threads`` (None or 1: one), at most the CPUs and
+    one per ``_MIN_TASK`` poses."""
     if threads is None:
         return 1
     if not isinstance(threads, int) or isinstance(threads, bool) or threads < 1:
         raise ShapeError(f"threads: expected a positive whole number, got {threads!r}")
-    if threads == 1 or n <= _fk.CHUNK:
-        return 1
-    import numba
+    return max(1, min(threads, os.cpu_count() or 1, n // _MIN_TASK))
 
-    k = min(threads, numba.config.NUMBA_NUM_THREADS)
-    numba.set_num_threads(k)
-    return k
+
+def _run(kernel, args, outs, threads: int) -> None:
+    """``kernel(*args, *outs)`` over the batch (axis 0 of ``args[2:5]`` and ``outs``), split in
+    tasks over ``threads`` threads: the calling one and ``threads - 1`` of a shared pool. The
+    kernels release the GIL and compute each pose alone: the same bits however it is split."""
+    if threads == 1:
+        kernel(*args, *outs)
+        return
+    parents, offsets, rot, root, trans, use_t = args
+    n = rot.shape[0]
+    size = max(_MIN_TASK, -(-n // (threads * _TASKS_PER_THREAD)))
+    tasks = iter(range(0, n, size))  # next() on it is atomic under the GIL
+
+    def work():
+        for a in tasks:
+            b = a + size
+            kernel(parents, offsets, rot[a:b], root[a:b], trans[a:b] if use_t else trans, use_t,
+                   *(o[a:b] for o in outs))
+
+    helpers = [_pool().submit(work) for _ in range(threads - 1)]
+    work()
+    for h in helpers:
+        h.result()
+
+
+@functools.cache
+def _pool():
+    from concurrent.futures import ThreadPoolExecutor
+
+    return ThreadPoolExecutor(max(1, (os.cpu_count() or 1) - 1), "manikin-fk")
 
 
 def _batch_args(skeleton: Skeleton, rotations, root_positions, translations):

@@ -1,4 +1,5 @@
-"""Forward-kinematics kernels: one pose ``(J, ...)`` and flat batches ``(N, J, ...)``."""
+"""Forward-kinematics kernels: one pose ``(J, ...)`` and flat batches ``(N, J, ...)`` (split over
+threads by ``kinematics._run``: each pose computed alone, the GIL released)."""
 
 from __future__ import annotations
 
@@ -134,40 +135,65 @@ def fk_prepared(model, rotations, root_position):  # pragma: no cover - compiled
         model[j, 6] = model[p, 6] + v[2]
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _positions_pose(parents, has_children, offsets, rotations, root_position, world,
+                    out_positions):  # pragma: no cover - compiled
+    """One pose's world positions, each as ``_fk_pose`` computes it (fused as the caller's
+    ``fastmath`` allows), the work whose result is not needed left out: a joint without
+    children needs no world rotation, and a joint at a zero offset sits at its parent's
+    position (``+ q 0`` adds zeros). ``world (J, 4)`` scratch."""
+    for c in range(4):
+        world[0, c] = rotations[0, c]
+    for c in range(3):
+        out_positions[0, c] = root_position[c]
+    for j in range(1, rotations.shape[0]):
+        p = parents[j]
+        aw = world[p, 0]
+        ax = world[p, 1]
+        ay = world[p, 2]
+        az = world[p, 3]
+        if has_children[j]:
+            r = q_mul(aw, ax, ay, az, rotations[j, 0], rotations[j, 1], rotations[j, 2],
+                      rotations[j, 3])
+            world[j, 0] = r[0]
+            world[j, 1] = r[1]
+            world[j, 2] = r[2]
+            world[j, 3] = r[3]
+        vx = offsets[j, 0]
+        vy = offsets[j, 1]
+        vz = offsets[j, 2]
+        if vx == 0.0 and vy == 0.0 and vz == 0.0:
+            out_positions[j, 0] = out_positions[p, 0]
+            out_positions[j, 1] = out_positions[p, 1]
+            out_positions[j, 2] = out_positions[p, 2]
+        else:
+            _rotate_add(out_positions, j, out_positions, p, aw, ax, ay, az, vx, vy, vz)
+
+
 @nb.njit(cache=True, nogil=True)
+def _has_children(parents):  # pragma: no cover - compiled
+    """``(J,)`` bool: the joints that are some joint's parent."""
+    out = np.zeros(parents.shape[0], np.bool_)
+    for j in range(1, parents.shape[0]):
+        out[parents[j]] = True
+    return out
+
+
+#: The positions-only loop lets LLVM fuse ``a * b + c`` into one rounding (FMA where the CPU has
+#: it): ~1.25x faster here, the result within rounding of ``fk_batch``'s instead of the same
+#: bits (each pose is computed alone, so however a batch is split the bits are the same).
+POSITIONS_FASTMATH = {"contract"}
+
+
+@nb.njit(cache=True, nogil=True, fastmath=POSITIONS_FASTMATH)
 def positions_batch(parents, offsets, rotations, root_positions, translations,
                     use_translations, out_positions):  # pragma: no cover - compiled
-    """World positions ``(N, J, 3)`` only: as ``fk_batch``, the world rotations of each pose
-    left in one small scratch ``(J, 4)`` instead of written out."""
+    """World positions ``(N, J, 3)`` only, as ``fk_batch`` computes them up to fused roundings
+    (``_positions_pose``: the world rotations left in one small scratch ``(J, 4)``, unused ones
+    not computed)."""
     world = np.empty((rotations.shape[1], 4), rotations.dtype)
+    has_children = _has_children(parents)
     for n in range(rotations.shape[0]):
         local = translations[n] if use_translations else offsets
-        _fk_pose(parents, local, rotations[n], root_positions[n], world, out_positions[n])
-
-
-#: poses per task of the threaded loops (each task allocates one scratch)
-CHUNK = 512
-
-
-@nb.njit(cache=True, nogil=True, parallel=True)
-def fk_batch_threads(parents, offsets, rotations, root_positions, translations,
-                     use_translations, out_rotations, out_positions):  # pragma: no cover
-    """``fk_batch`` over numba's threads (chunks of ``CHUNK`` poses): the same bits."""
-    N = rotations.shape[0]
-    for c in nb.prange((N + CHUNK - 1) // CHUNK):
-        for n in range(c * CHUNK, min(N, (c + 1) * CHUNK)):
-            local = translations[n] if use_translations else offsets
-            _fk_pose(parents, local, rotations[n], root_positions[n], out_rotations[n],
-                     out_positions[n])
-
-
-@nb.njit(cache=True, nogil=True, parallel=True)
-def positions_batch_threads(parents, offsets, rotations, root_positions, translations,
-                            use_translations, out_positions):  # pragma: no cover - compiled
-    """``positions_batch`` over numba's threads: the same bits."""
-    N = rotations.shape[0]
-    for c in nb.prange((N + CHUNK - 1) // CHUNK):
-        world = np.empty((rotations.shape[1], 4), rotations.dtype)
-        for n in range(c * CHUNK, min(N, (c + 1) * CHUNK)):
-            local = translations[n] if use_translations else offsets
-            _fk_pose(parents, local, rotations[n], root_positions[n], world, out_positions[n])
+        _positions_pose(parents, has_children, local, rotations[n], root_positions[n], world,
+                        out_positions[n])
