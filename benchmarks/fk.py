@@ -167,6 +167,37 @@ def bench_batched(rows_out: list, agree: list) -> None:
         rows_out.append(row)
 
 
+#: interleaved rounds of the same-process comparisons (per-call: calls per round)
+ROUNDS = 21
+CALLS = 5000
+
+
+def interleaved(fns: dict, rounds: int, calls: int = 1, clock=None) -> dict:
+    """Seconds per call of each of ``fns`` in each of ``rounds`` rounds, the functions taking
+    turns inside every round (so a slower or busier stretch of the shared machine falls on all
+    of them alike); compare them round by round."""
+    clock = clock or CPU
+    for fn in fns.values():
+        for _ in range(max(1, calls // 10)):
+            fn()
+    times = {k: [] for k in fns}
+    for _ in range(rounds):
+        for k, fn in fns.items():
+            t0 = clock()
+            for _ in range(calls):
+                fn()
+            times[k].append((clock() - t0) / calls)
+    return times
+
+
+def ratio_summary(num: list, den: list) -> str:
+    """Median of the round-by-round ratios ``num / den``, their middle half and range."""
+    r = np.array(num) / np.array(den)
+    q1, q3 = np.quantile(r, [0.25, 0.75])
+    return (f"{np.median(r):.2f}x (middle half {q1:.2f}-{q3:.2f}, range {r.min():.2f}-"
+            f"{r.max():.2f}, {len(r)} rounds)")
+
+
 def bench_latency(rows_out: list) -> None:
     rng = np.random.default_rng(1)
     for label, dofs in (("7-DOF arm", ARM_7), ("17-DOF pelvis-to-wrist", CHAIN_17)):
@@ -179,21 +210,24 @@ def bench_latency(rows_out: list) -> None:
         t_np = time_call(lambda sk=sk, q1=q1, root=root: numpy_fk_batched(sk, q1, root),
                          repeats=7)
         model = manikin.FKModel(sk)
-        t_prep = time_call(lambda model=model, q=q, root=root: model(q, root), repeats=7,
-                           clock=CPU)
         model(q, root)
         assert np.array_equal(model.world_positions, manikin.forward_kinematics(sk, q, root)[1])
+        fns = {"FKModel": lambda model=model, q=q, root=root: model(q, root)}
+        if pin is not None:
+            pmodel, data = pinocchio_model(sk)
+            cfg = pinocchio_q(q1, root[None])[0]
+            pin.forwardKinematics(pmodel, data, cfg)
+            wp = manikin.forward_kinematics(sk, q, root)[1]
+            assert np.allclose(data.oMi[len(sk.names)].translation, wp[-1], atol=1e-12)
+            fns["pinocchio"] = lambda m=pmodel, d=data, c=cfg: pin.forwardKinematics(m, d, c)
+        times = interleaved(fns, ROUNDS, CALLS)
+        t_prep = float(np.median(times["FKModel"]))
         row = [label, str(sk.dof), str(len(sk.names)), f"{t_m * 1e6:.2f}",
                f"{t_prep * 1e6:.2f}", f"{t_np * 1e6:.1f}"]
         if pin is not None:
-            model, data = pinocchio_model(sk)
-            cfg = pinocchio_q(q1, root[None])[0]
-            pin.forwardKinematics(model, data, cfg)
-            wp = manikin.forward_kinematics(sk, q, root)[1]
-            assert np.allclose(data.oMi[len(sk.names)].translation, wp[-1], atol=1e-12)
-            t_pin = time_call(lambda model=model, data=data, cfg=cfg:
-                              pin.forwardKinematics(model, data, cfg), repeats=7, clock=CPU)
-            row += [f"{t_pin * 1e6:.2f}", f"{t_pin / t_m:.2f}x", f"{t_pin / t_prep:.2f}x"]
+            t_pin = float(np.median(times["pinocchio"]))
+            row += [f"{t_pin * 1e6:.2f}", f"{t_pin / t_m:.2f}x",
+                    ratio_summary(times["pinocchio"], times["FKModel"])]
         else:
             row += ["", "", ""]
         rows_out.append(row)
@@ -232,25 +266,11 @@ CPU = time.thread_time
 
 CAPTURE = Path(__file__).resolve().parent.parent / "tests/data/bvh/cmu_12_01_walk.bvh"
 N_CAPTURE = 100_000
-
-THREADED = """
-import sys, numpy as np
-sys.path.insert(0, {bench!r})
-import manikin
-from common import time_call
-sk = manikin.load_bvh({capture!r}).skeleton
-data = np.load({data!r})
-rot, root, ref = data["rot"], data["root"], data["ref"]
-out = np.empty_like(ref)
-one = time_call(lambda: manikin.forward_positions(sk, rot, root, out=out, threads=1), repeats=5)
-two = time_call(lambda: manikin.forward_positions(sk, rot, root, out=out, threads=2), repeats=5)
-same = bool(np.array_equal(out, ref))
-print(one, two, int(same))
-"""
-
+CAPTURE_ROUNDS = 9
 
 def bench_capture() -> list:
-    """31-joint CMU capture, 100 000 frames (the clip tiled), one thread; then 2 threads."""
+    """31-joint CMU capture, 100 000 frames (the clip tiled): one thread against the peer
+    (thread CPU time), then two threads against one (wall clock), in interleaved rounds."""
     m = manikin.load_bvh(CAPTURE)
     sk = m.skeleton
     reps = -(-N_CAPTURE // m.n_frames)
@@ -262,33 +282,34 @@ def bench_capture() -> list:
     out_r, out_p = np.empty_like(peer_r), np.empty_like(peer_p)
     manikin.forward_kinematics(sk, rot, root, out=(out_r, out_p))
     assert np.allclose(out_p, peer_p, atol=1e-12) and np.allclose(out_r, peer_r, atol=1e-12)
-    pos = manikin.forward_positions(sk, rot, root)
-    assert np.array_equal(pos, out_p)
-    t_peer = time_call(lambda: straightforward_fk(sk.parents, sk.offsets, rot, root, peer_r,
-                                                  peer_p), repeats=5, clock=CPU)
-    t_fk = time_call(lambda: manikin.forward_kinematics(sk, rot, root, out=(out_r, out_p)),
-                     repeats=5, clock=CPU)
-    t_pos = time_call(lambda: manikin.forward_positions(sk, rot, root, out=pos), repeats=5,
-                      clock=CPU)
-    rows = [["straightforward numba kernel (rotations + positions, reused buffers)",
-             f"{t_peer * 1e3:.1f}", f"{N_CAPTURE / t_peer / 1e6:.2f}", "1.00"],
-            ["manikin `forward_kinematics(out=)`", f"{t_fk * 1e3:.1f}",
-             f"{N_CAPTURE / t_fk / 1e6:.2f}", f"{t_peer / t_fk:.2f}"],
-            ["manikin `forward_positions(out=)`", f"{t_pos * 1e3:.1f}",
-             f"{N_CAPTURE / t_pos / 1e6:.2f}", f"{t_peer / t_pos:.2f}"]]
-    with tempfile.TemporaryDirectory() as tmp:
-        data = Path(tmp) / "capture.npz"
-        np.savez(data, rot=rot, root=root, ref=out_p)
-        code = THREADED.format(bench=str(Path(__file__).parent), capture=str(CAPTURE),
-                               data=str(data))
-        r = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
-                           text=True, env=dict(os.environ, NUMBA_NUM_THREADS="2"))
-    one, two, same = r.stdout.split()
-    one, two = float(one), float(two)
-    rows.append(["manikin `forward_positions(out=, threads=2)` (fresh process, 2 threads)",
-                 f"{two * 1e3:.1f}", f"{N_CAPTURE / two / 1e6:.2f}",
-                 f"{t_peer / two:.2f} ({one / two:.2f}x its own one-thread run; same bits: "
-                 f"{'yes' if same == '1' else 'NO'})"])
+    pos, pos2 = manikin.forward_positions(sk, rot, root), np.empty_like(peer_p)
+    assert np.allclose(pos, out_p, rtol=0, atol=1e-12)
+    one = {
+        "peer": lambda: straightforward_fk(sk.parents, sk.offsets, rot, root, peer_r, peer_p),
+        "fk": lambda: manikin.forward_kinematics(sk, rot, root, out=(out_r, out_p)),
+        "pos": lambda: manikin.forward_positions(sk, rot, root, out=pos),
+    }
+    t = interleaved(one, CAPTURE_ROUNDS, 2)
+    rows = []
+    for key, label in (("peer", "straightforward numba kernel (rotations + positions, reused "
+                                "buffers)"),
+                       ("fk", "manikin `forward_kinematics(out=)`"),
+                       ("pos", "manikin `forward_positions(out=)`")):
+        sec = float(np.median(t[key]))
+        rows.append([label, f"{sec * 1e3:.1f}", f"{N_CAPTURE / sec / 1e6:.2f}",
+                     "1.00" if key == "peer" else ratio_summary(t["peer"], t[key])])
+    two = {"one": lambda: manikin.forward_positions(sk, rot, root, out=pos, threads=1),
+           "two": lambda: manikin.forward_positions(sk, rot, root, out=pos2, threads=2)}
+    w = interleaved(two, CAPTURE_ROUNDS, 2, clock=time.perf_counter)
+    cpu = interleaved(two, 5, 2, clock=time.process_time)  # CPU time of all the threads
+    same = bool(np.array_equal(pos, pos2))
+    sec = float(np.median(w["two"]))
+    rows.append(["manikin `forward_positions(out=, threads=2)`, wall clock, against its own "
+                 "one-thread run in the same rounds", f"{sec * 1e3:.1f}",
+                 f"{N_CAPTURE / sec / 1e6:.2f}",
+                 f"{ratio_summary(w['one'], w['two'])} over one thread; CPU time of both "
+                 f"threads {np.median(cpu['two']) / np.median(cpu['one']):.2f}x one thread's; "
+                 f"same bits: {'yes' if same else 'NO'}"])
     return rows
 
 
@@ -324,6 +345,7 @@ def bench_startup() -> list:
 
 
 def main(write: bool = False) -> str:
+    load_start = os.getloadavg()[0]
     batched, agree, latency = [], [], []
     bench_batched(batched, agree)
     bench_latency(latency)
@@ -332,8 +354,9 @@ def main(write: bool = False) -> str:
     md = [
         "## Forward kinematics",
         "",
-        "`python benchmarks/fk.py` — one core (`NUMBA_NUM_THREADS=1`), float64, random unit",
-        "quaternions; every implementation is checked against manikin to 1e-12 before timing.",
+        "`python benchmarks/fk.py` — one core (`NUMBA_NUM_THREADS=1`; the `threads=2` row uses",
+        "two), float64, random unit quaternions; every implementation is checked against manikin",
+        "to 1e-12 before timing.",
         "",
         "### Batched throughput, 24-joint tree (million poses per second)",
         "",
@@ -349,20 +372,25 @@ def main(write: bool = False) -> str:
         "### Per-call latency, one pose (µs)",
         "",
         "manikin: `forward_kinematics(skeleton, rotations (J, 4), root (3,))` from Python,",
-        "validation included; pinocchio: `forwardKinematics(model, data, q)`. Times here and in",
-        "the one-thread rows below are the calling thread's CPU time (`time.thread_time`).",
+        "validation included; `FKModel(skeleton)` prepared once (like pinocchio's Model/Data",
+        "pair) and called as `model(rotations, root)`, filling its reused buffer; pinocchio:",
+        "`forwardKinematics(model, data, q)`. Times here and in the one-thread rows below are",
+        "the calling thread's CPU time (`time.thread_time`). FKModel and pinocchio take turns",
+        f"in {ROUNDS} rounds of {CALLS} calls; the last column is pinocchio's time over",
+        "FKModel's, round by round (above 1: FKModel faster).",
         "",
         table(["chain", "DOF", "joints", "manikin", "manikin FKModel", "numpy", "pinocchio",
                "pinocchio / manikin", "pinocchio / FKModel"], latency),
-        "",
-        "`FKModel(skeleton)` is prepared once (like pinocchio's Model/Data pair) and called as",
-        "`model(rotations, root)`, writing into its reused buffer.",
         "",
         "### Batched, 31-joint CMU capture, 100 000 frames (ms per call, M frames/s)",
         "",
         "`tests/data/bvh/cmu_12_01_walk.bvh` tiled to 100 000 frames; the peer is a plain numba",
         "quaternion kernel (in `benchmarks/fk.py`) that writes world rotations and positions into",
-        "reused buffers; speed-up = the peer's time over each one's.",
+        "reused buffers; speed-up = the peer's time over each one's, round by round",
+        f"({CAPTURE_ROUNDS} interleaved rounds of 2 calls each). `forward_positions` fuses",
+        "multiplies and adds and skips the world rotations of joints without children (7 here)",
+        "and the rotation of zero offsets (10 here); it equals `forward_kinematics` up to",
+        "rounding (1e-13).",
         "",
         table(["implementation", "ms", "M frames/s", "speed-up over the peer"], capture),
         "",
@@ -370,7 +398,8 @@ def main(write: bool = False) -> str:
         "",
         table(["", "import manikin", "first FK call"], startup),
         "",
-        f"Load average at the end of the run: {os.getloadavg()[0]:.1f} on 2 cores (a shared",
+        f"Load average {load_start:.1f} at the start of the run, {os.getloadavg()[0]:.1f} at the",
+        "end, on 2 cores (a shared",
         "machine: compare ratios within one run, not absolute times).",
         "",
         "Machine:",
@@ -383,4 +412,9 @@ def main(write: bool = False) -> str:
 
 
 if __name__ == "__main__":
-    main(write="--write" in sys.argv)
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true",
+                        help="also put the section into docs/benchmarks.md")
+    main(write=parser.parse_args().write)
