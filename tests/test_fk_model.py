@@ -1,6 +1,8 @@
 """``FKModel``, the prepared per-pose FK (a compiled call bound to reused buffers): the same bits
 as ``forward_kinematics``, and clear refusals."""
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -62,3 +64,12 @@ def test_prepared_model_refuses_other_inputs_and_writes_nothing(figure):
             model(q, r)
     np.testing.assert_array_equal(model.world, before)  # a refused call writes nothing
     assert repr(model) == f"FKModel({len(sk.names)} joints)"
+
+
+def test_a_pickled_model_is_a_new_model_of_the_same_skeleton(figure):
+    sk, rot, root = figure
+    model = FKModel(sk)
+    copy = pickle.loads(pickle.dumps(model))
+    assert isinstance(copy, FKModel) and not np.shares_memory(copy.world, model.world)
+    copy(rot[2], root[2])
+    np.testing.assert_array_equal(copy.world_positions, forward_kinematics(sk, rot[2], root[2])[1])

@@ -81,8 +81,8 @@ def forward_positions(skeleton: Skeleton, rotations, root_positions, translation
     """World positions ``(..., J, 3)`` of every joint: ``forward_kinematics(...)[1]``, faster
     (the world rotations are never written out, those of joints without children never
     computed, and multiplies and adds fused where the CPU can: equal to it up to rounding,
-    ~1e-15 relative, not bit for bit). Arguments as ``forward_kinematics``; ``out`` one
-    ``(..., J, 3)`` array."""
+    ~1e-15 of the coordinates' size, not bit for bit). Arguments as ``forward_kinematics``;
+    ``out`` one ``(..., J, 3)`` array."""
     J = skeleton.parents.shape[0]
     batch, args = _batch_args(skeleton, rotations, root_positions, translations)
     n = args[2].shape[0]
@@ -213,6 +213,9 @@ class FKModel(functools.partial):
 
     def __repr__(self) -> str:
         return f"FKModel({len(self.skeleton.names)} joints)"
+
+    def __reduce__(self):  # pickle / copy: a new model of the same skeleton
+        return type(self), (self.skeleton,)
 
 
 @functools.cache
