@@ -95,7 +95,7 @@ PREPARED_COLUMNS = 11
 #: The one signature ``fk_prepared`` is compiled for (``FKModel`` then disables compiling): the
 #: buffer, then any float64 arrays (J, 4) and (3,) (every layout, writeable or not, converts to
 #: these read-only ones without a copy). One signature: numba's dispatch with two or more costs
-#: ~0.1-0.2 µs more a call, as much as the computation of a short chain.
+#: ~0.1-0.2 µs more a call, about the computation of the 17-DOF chain.
 PREPARED_SIGNATURE = nb.void(nb.types.Array(nb.float64, 2, "C"),
                              nb.types.Array(nb.float64, 2, "A", readonly=True),
                              nb.types.Array(nb.float64, 1, "A", readonly=True))
@@ -104,8 +104,8 @@ PREPARED_SIGNATURE = nb.void(nb.types.Array(nb.float64, 2, "C"),
 # ``_nrt=False``: the kernel allocates nothing, so its arguments are unboxed without numba's
 # reference-counted wrappers (one allocation per array argument saved, ~0.2 µs a call); the GIL
 # is kept: releasing and taking it back costs more (~0.3 µs) than this kernel's work. Three
-# arguments, nothing returned: each further argument costs ~0.05-0.1 µs of dispatch and
-# unboxing, more than the whole computation of a short chain.
+# arguments, nothing returned: each further array costs ~0.06 µs of dispatch and unboxing, half
+# the computation of the 17-DOF chain (~0.12 µs).
 @nb.njit(cache=True, _nrt=False)
 def fk_prepared(model, rotations, root_position):  # pragma: no cover - compiled
     """One pose into the prepared buffer ``model (J, 11)`` (world wxyz, world xyz, then the
