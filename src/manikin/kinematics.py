@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,8 +41,8 @@ def forward_kinematics(skeleton: Skeleton, rotations, root_positions, translatio
     translations: ``(..., J, 3)`` local translations that replace the offsets, or ``None``.
     out: optional ``(world_rotations, world_positions)`` C-contiguous arrays of the result's
         shape and dtype to write into (saves the allocation when called in a loop).
-    threads: split a large batch over up to this many of numba's threads (the same bits as
-        one thread); ``None``: one.
+    threads: split a large batch over up to this many threads (the calling one and a shared
+        pool; the same bits as one thread); ``None``: one.
     Returns ``(world_rotations (..., J, 4), world_positions (..., J, 3))`` in the dtype of
     ``rotations`` (float64 unless float32 is given).
     """
@@ -71,18 +72,17 @@ def forward_kinematics(skeleton: Skeleton, rotations, root_positions, translatio
     else:
         out_r, out_p = (_check_out(o, (*batch, J, k), dtype, name).reshape(n, J, k)
                         for o, k, name in zip(out, (4, 3), ("out[0]", "out[1]"), strict=True))
-    if _threads(threads, n) > 1:
-        _fk.fk_batch_threads(*args, out_r, out_p)
-    else:
-        _fk.fk_batch(*args, out_r, out_p)
+    _run(_fk.fk_batch, args, (out_r, out_p), _threads(threads, n))
     return out_r.reshape(*batch, J, 4), out_p.reshape(*batch, J, 3)
 
 
 def forward_positions(skeleton: Skeleton, rotations, root_positions, translations=None, *,
                       out=None, threads: int | None = None) -> np.ndarray:
-    """World positions ``(..., J, 3)`` of every joint: ``forward_kinematics(...)[1]`` with the
-    same bits, faster (the world rotations are never written out). Arguments as
-    ``forward_kinematics``; ``out`` one ``(..., J, 3)`` array."""
+    """World positions ``(..., J, 3)`` of every joint: ``forward_kinematics(...)[1]``, faster
+    (the world rotations are never written out, those of joints without children never
+    computed, and multiplies and adds fused where the CPU can: equal to it up to rounding,
+    ~1e-15 of the coordinates' size, not bit for bit). Arguments as ``forward_kinematics``;
+    ``out`` one ``(..., J, 3)`` array."""
     J = skeleton.parents.shape[0]
     batch, args = _batch_args(skeleton, rotations, root_positions, translations)
     n = args[2].shape[0]
@@ -90,28 +90,56 @@ def forward_positions(skeleton: Skeleton, rotations, root_positions, translation
         out_p = np.empty((n, J, 3), args[2].dtype)
     else:
         out_p = _check_out(out, (*batch, J, 3), args[2].dtype, "out").reshape(n, J, 3)
-    if _threads(threads, n) > 1:
-        _fk.positions_batch_threads(*args, out_p)
-    else:
-        _fk.positions_batch(*args, out_p)
+    _run(_fk.positions_batch, args, (out_p,), _threads(threads, n))
     return out_p.reshape(*batch, J, 3)
 
 
+#: poses per task at least, when a batch is split over threads
+_MIN_TASK = 512
+#: tasks per thread: the threads take the next task until none is left, so a thread that the
+#: machine's other work slows down takes fewer
+_TASKS_PER_THREAD = 4
+
+
 def _threads(threads, n: int) -> int:
-    """Threads for a batch of ``n`` poses: ``threads`` (None or 1: one), at most numba's pool
-    and one per ``_fk.CHUNK`` poses; sets numba's thread count (numba keeps it per calling
-    thread)."""
+    """Threads for a batch of ``n`` poses: ``threads`` (None or 1: one), at most the CPUs and
+    one per ``_MIN_TASK`` poses."""
     if threads is None:
         return 1
     if not isinstance(threads, int) or isinstance(threads, bool) or threads < 1:
         raise ShapeError(f"threads: expected a positive whole number, got {threads!r}")
-    if threads == 1 or n <= _fk.CHUNK:
-        return 1
-    import numba
+    return max(1, min(threads, os.cpu_count() or 1, n // _MIN_TASK))
 
-    k = min(threads, numba.config.NUMBA_NUM_THREADS)
-    numba.set_num_threads(k)
-    return k
+
+def _run(kernel, args, outs, threads: int) -> None:
+    """``kernel(*args, *outs)`` over the batch (axis 0 of ``args[2:5]`` and ``outs``), split in
+    tasks over ``threads`` threads: the calling one and ``threads - 1`` of a shared pool. The
+    kernels release the GIL and compute each pose alone: the same bits however it is split."""
+    if threads == 1:
+        kernel(*args, *outs)
+        return
+    parents, offsets, rot, root, trans, use_t = args
+    n = rot.shape[0]
+    size = max(_MIN_TASK, -(-n // (threads * _TASKS_PER_THREAD)))
+    tasks = iter(range(0, n, size))  # next() on it is atomic under the GIL
+
+    def work():
+        for a in tasks:
+            b = a + size
+            kernel(parents, offsets, rot[a:b], root[a:b], trans[a:b] if use_t else trans, use_t,
+                   *(o[a:b] for o in outs))
+
+    helpers = [_pool().submit(work) for _ in range(threads - 1)]
+    work()
+    for h in helpers:
+        h.result()
+
+
+@functools.cache
+def _pool():
+    from concurrent.futures import ThreadPoolExecutor
+
+    return ThreadPoolExecutor(max(1, (os.cpu_count() or 1) - 1), "manikin-fk")
 
 
 def _batch_args(skeleton: Skeleton, rotations, root_positions, translations):
@@ -155,53 +183,49 @@ def _batch_args(skeleton: Skeleton, rotations, root_positions, translations):
     return batch, (skeleton.parents, offsets, rot_flat, root_flat, trans_flat, use_t)
 
 
-class FKModel:
+class FKModel(functools.partial):
     """Forward kinematics prepared for one skeleton, with reused output buffers (as
     pinocchio's ``Model`` / ``Data`` pair): the cheapest call for one pose at a time.
 
-    ``model(rotations (J, 4), root_position (3,))`` computes into ``model.world (J, 7)``
-    (world wxyz, then xyz, per joint) and returns ``(world_rotations (J, 4), world_positions
-    (J, 3))``: views of it that the next call overwrites (copy them to keep them). The same
-    bits as ``forward_kinematics``; no translations. Writeable C-contiguous float64 inputs take
-    the fast path (one compiled call, nothing allocated, shapes checked inside it); anything
-    else of those shapes is converted first; other shapes raise ``ShapeError``.
+    ``model(rotations (J, 4), root_position (3,))`` computes one pose into ``model.world
+    (J, 7)`` (world wxyz, then xyz, per joint), read through the views ``model.world_rotations
+    (J, 4)`` and ``model.world_positions (J, 3)``; like pinocchio's ``forwardKinematics`` it
+    returns ``None`` and the next call overwrites the views (copy them to keep them). The same
+    bits as ``forward_kinematics``; no translations. The call is one compiled function bound to
+    the model's buffer, with no Python in between: it takes float64 arrays of those dimensions
+    (any layout, read-only too), raises ``ShapeError`` (nothing written) for other lengths and
+    numba's ``TypeError`` for anything else (lists, float32 or integer arrays, other
+    dimensions: convert with ``np.asarray(x, np.float64)``).
     """
 
-    def __init__(self, skeleton: Skeleton):
+    def __new__(cls, skeleton: Skeleton):
         J = skeleton.parents.shape[0]
         buffer = np.zeros((J, _fk.PREPARED_COLUMNS))
         buffer[:, 7:10] = skeleton.offsets
         buffer[:, 10] = skeleton.parents
+        self = super().__new__(cls, _prepared_kernel(), buffer)
         self.skeleton = skeleton
         self.world = buffer[:, :7]
         self.world_rotations = buffer[:, :4]
         self.world_positions = buffer[:, 4:7]
-        self._buffer = buffer
-        self._result = (self.world_rotations, self.world_positions)
-        kernel = _fk.fk_prepared
-        kernel(buffer, np.array(skeleton.rest_rotations, order="C"), skeleton.offsets[0].copy())
-        # the one signature: a call with other types raises TypeError (caught below) instead
-        # of compiling a new specialisation
-        kernel.disable_compile()
-        self._compute = functools.partial(kernel, buffer)
+        self(np.array(skeleton.rest_rotations, order="C"), skeleton.offsets[0].copy())
+        return self
 
-    def __call__(self, rotations, root_position):
-        try:
-            if not self._compute(rotations, root_position):
-                return self._result
-        except TypeError:  # not writeable C-contiguous float64 arrays
-            pass
-        return self._converted_call(rotations, root_position)
+    def __repr__(self) -> str:
+        return f"FKModel({len(self.skeleton.names)} joints)"
 
-    def _converted_call(self, rotations, root_position):
-        J = self._buffer.shape[0]
-        rot = _float_array(rotations, "FKModel: rotations")
-        root = _float_array(root_position, "FKModel: root_position")
-        if rot.shape != (J, 4) or root.shape != (3,):
-            raise ShapeError(f"FKModel: expected rotations ({J}, 4) and root_position (3,), "
-                             f"got {rot.shape} and {root.shape}")
-        self._compute(np.array(rot, _F64, order="C"), np.array(root, _F64, order="C"))
-        return self._result
+    def __reduce__(self):  # pickle / copy: a new model of the same skeleton
+        return type(self), (self.skeleton,)
+
+
+@functools.cache
+def _prepared_kernel():
+    """``_fk.fk_prepared`` compiled (or loaded from numba's cache) for its one signature,
+    compiling disabled: a call with other types raises ``TypeError`` instead of compiling."""
+    kernel = _fk.fk_prepared
+    kernel.compile(_fk.PREPARED_SIGNATURE)
+    kernel.disable_compile()
+    return kernel
 
 
 def _check_out(a, shape, dtype, name) -> np.ndarray:
