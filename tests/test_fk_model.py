@@ -60,7 +60,8 @@ def test_prepared_model_refuses_other_inputs_and_writes_nothing(figure):
             model(np.ascontiguousarray(q), np.ascontiguousarray(r))
     for q, r in ((rot[:2], root[0]), (rot[0].tolist(), root[0]), (rot[0].astype(np.float32),
                                                                      root[0])):
-        with pytest.raises(TypeError, match="No matching definition"):
+        with pytest.raises(ShapeError, match=r"FKModel: expected float64 arrays rotations "
+                                             r"\(J, 4\) and root_position \(3,\), got rotations"):
             model(q, r)
     np.testing.assert_array_equal(model.world, before)  # a refused call writes nothing
     assert repr(model) == f"FKModel({len(sk.names)} joints)"

@@ -193,9 +193,9 @@ class FKModel(functools.partial):
     returns ``None`` and the next call overwrites the views (copy them to keep them). The same
     bits as ``forward_kinematics``; no translations. The call is one compiled function bound to
     the model's buffer, with no Python in between: it takes float64 arrays of those dimensions
-    (any layout, read-only too), raises ``ShapeError`` (nothing written) for other lengths and
-    numba's ``TypeError`` for anything else (lists, float32 or integer arrays, other
-    dimensions: convert with ``np.asarray(x, np.float64)``).
+    (any layout, read-only too) and raises ``ShapeError`` (nothing written) for anything else:
+    other lengths, lists, float32 or integer arrays, other dimensions (convert with
+    ``np.asarray(x, np.float64)``).
     """
 
     def __new__(cls, skeleton: Skeleton):
@@ -225,7 +225,20 @@ def _prepared_kernel():
     kernel = _fk.fk_prepared
     kernel.compile(_fk.PREPARED_SIGNATURE)
     kernel.disable_compile()
+    kernel._explain_matching_error = _refuse_types  # numba's dispatcher calls it on no match
     return kernel
+
+
+def _refuse_types(_buffer, *args, **_kws):
+    """Why ``FKModel`` refused its arguments, as a ``ShapeError`` (instead of numba's
+    "No matching definition for argument type(s) ..."); only called on that error path."""
+    def described(a):
+        return f"{a.ndim}-D {a.dtype} array" if isinstance(a, np.ndarray) else type(a).__name__
+
+    got = ", ".join(f"{name} {described(a)}" for name, a in
+                    zip(("rotations", "root_position"), args, strict=False))
+    raise ShapeError(f"FKModel: expected float64 arrays rotations (J, 4) and root_position (3,), "
+                     f"got {got} (convert with np.asarray(x, np.float64))")
 
 
 def _check_out(a, shape, dtype, name) -> np.ndarray:
