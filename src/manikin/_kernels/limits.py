@@ -39,7 +39,7 @@ def clamp_angle(a, lo, hi):  # pragma: no cover - compiled
     return lo if dlo <= dhi else hi
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def euler_from_motion(mw, mx, my, mz, axes, n, out):  # pragma: no cover - compiled
     """Intrinsic angles of motion ``m`` about the rows of ``axes`` (``n`` of them) into ``out``.
 
@@ -88,7 +88,7 @@ def euler_from_motion(mw, mx, my, mz, axes, n, out):  # pragma: no cover - compi
         out[5] = wrap_angle(sign * (c + math.pi))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def motion_from_euler(angles, axes, n):  # pragma: no cover - compiled
     w, x, y, z = 1.0, 0.0, 0.0, 0.0
     for k in range(n):
@@ -97,7 +97,7 @@ def motion_from_euler(angles, axes, n):  # pragma: no cover - compiled
     return (w, x, y, z)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def clamp_euler(angles, axes_lower, axes_upper, n):  # pragma: no cover - compiled
     """Clamp ``angles[:n]`` in place on the circle; returns True if any sits on a limit."""
     hit = False
@@ -111,7 +111,7 @@ def clamp_euler(angles, axes_lower, axes_upper, n):  # pragma: no cover - compil
     return hit
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def project_euler_motion(mw, mx, my, mz, axes, n, lower, upper, work):  # pragma: no cover
     """Project motion ``m`` onto the Euler box; angles into ``work[:n]``; returns (m', at_limit)."""
     euler_from_motion(mw, mx, my, mz, axes, n, work)

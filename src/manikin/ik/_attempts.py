@@ -8,6 +8,7 @@ import numba as nb
 import numpy as np
 
 from ._state import (
+    borrowed,
     check_pose,
     init_state,
     perturb,
@@ -134,10 +135,11 @@ def solve_packed(pi, pf, rotations, root_position, out):  # pragma: no cover - c
     per-call buffer ``out`` (``_state.Output``: its target values written, the results filled
     in here). ``rotations (J, 4)`` and ``root_position (3,)``: the start pose (only read).
     Five arguments: the cheapest call from Python. Returns ``solve_all``'s tuple."""
-    code, S, ti, fi, off, fparams, iparams = unpack_problem(pi, pf)
+    # borrowed: the named tuples of views cost no reference counting where they are passed
+    code, S, ti, fi, off, fparams, iparams = unpack_problem(borrowed(pi), borrowed(pf))
     J = rotations.shape[0]
     E = S.eff_joint.shape[0]
-    o = unpack_output(out, J, E)
+    o = unpack_output(borrowed(out), J, E)
     o.rotations[:] = rotations
     o.root_position[:] = root_position
     A = np.empty((J, 3))

@@ -21,6 +21,8 @@ from typing import NamedTuple
 
 import numba as nb
 import numpy as np
+from numba.core import cgutils, types
+from numba.core.extending import intrinsic
 
 from .._kernels.fk import fk_single
 from .._kernels.limits import (
@@ -194,6 +196,25 @@ class Output(NamedTuple):
     at_limit: np.ndarray  # (J,) 1.0 where a moved joint sits on a limit
 
 
+@intrinsic
+def borrowed(typingctx, a):  # pragma: no cover - compiled
+    """``a`` without its reference count (a view of the same memory that numba's reference
+    counting skips): for a kernel's array arguments, which the caller keeps alive for the whole
+    call. Views of a borrowed array are borrowed too, so the named tuples of ``unpack_problem``
+    cost no atomic increment and decrement each time they are passed to a function (~1 µs a
+    call for ``Static`` and ``Targets``). Never return one to Python."""
+    if not isinstance(a, types.Array):
+        return None
+
+    def codegen(context, builder, sig, args):
+        view = context.make_array(a)(context, builder, value=args[0])
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)
+        view.parent = cgutils.get_null_value(view.parent.type)
+        return view._getvalue()
+
+    return a(a), codegen
+
+
 @nb.njit(cache=True)
 def unpack_problem(pi, pf):  # pragma: no cover - compiled
     """``(code, S, ti, F-buffer, off, fparams, iparams)`` from ``pack_problem``'s buffers."""
@@ -306,7 +327,7 @@ def set_from_coords(j, S, Q, A):  # pragma: no cover - compiled
     Q[j, 3] = r[3]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def project_joint(j, S, Q, A, work):  # pragma: no cover - compiled
     """Bring joint ``j`` of the state inside its limits; returns True if it sits on one."""
     rest, modes, has_box = S.rest, S.modes, S.has_box
@@ -391,10 +412,9 @@ def init_state(S, Q, A, at_limit):  # pragma: no cover - compiled
             at_limit[j] = False
 
 
-@nb.njit(cache=True)
-def limits_hit(S, Q, A, at_limit, margin):  # pragma: no cover - compiled
-    """Which moved joints are within ``margin`` radians of a limit."""
-    work = np.empty(6)
+@nb.njit(cache=True, _nrt=False)
+def limits_hit(S, Q, A, at_limit, margin, work):  # pragma: no cover - compiled
+    """Which moved joints are within ``margin`` radians of a limit (``work (12,)`` scratch)."""
     lower, upper, n_axes = S.lower, S.upper, S.n_axes
     for j in range(Q.shape[0]):
         at_limit[j] = False
@@ -406,12 +426,14 @@ def limits_hit(S, Q, A, at_limit, margin):  # pragma: no cover - compiled
                     at_limit[j] = True
             continue
         # ball: shrink the limits by the margin; on a limit if that moves the joint
-        Q2 = Q[j:j + 1].copy()
         rest = S.rest
         m = q_mul(rest[j, 0], -rest[j, 1], -rest[j, 2], -rest[j, 3],
-                 Q2[0, 0], Q2[0, 1], Q2[0, 2], Q2[0, 3])
-        lo = lower[j] + margin
-        hi = upper[j] - margin
+                  Q[j, 0], Q[j, 1], Q[j, 2], Q[j, 3])
+        lo = work[6:9]
+        hi = work[9:12]
+        for k in range(3):
+            lo[k] = lower[j, k] + margin
+            hi[k] = upper[j, k] - margin
         hit = False
         if S.has_box[j]:
             p, _ = project_euler_motion(m[0], m[1], m[2], m[3], S.axes[j], n_axes[j], lo, hi, work)
@@ -432,7 +454,7 @@ def hi_lo_near(a, lo, hi, margin):  # pragma: no cover - compiled
     return abs(wrap_angle(a - lo)) <= margin or abs(wrap_angle(a - hi)) <= margin
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def check_pose(Q, root, off):  # pragma: no cover - compiled
     """0 if the pose is usable; -1 non-finite values; -2 a zero quaternion."""
     for j in range(Q.shape[0]):
@@ -453,7 +475,7 @@ def check_pose(Q, root, off):  # pragma: no cover - compiled
     return 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def random_joint(j, S, Q, A, work):  # pragma: no cover - compiled
     """A random rotation of moved joint ``j`` inside its limits (numba's seeded generator)."""
     modes, n_axes, lower, upper = S.modes, S.n_axes, S.lower, S.upper
@@ -510,35 +532,6 @@ def dof_axis(d, S, WQ, A):  # pragma: no cover - compiled
     return q_rotate(fw, fx, fy, fz, axes[j, k, 0], axes[j, k, 1], axes[j, k, 2])
 
 
-@nb.njit(cache=True)
-def dof_axes(S, WQ, A, W):  # pragma: no cover - compiled
-    """World axes ``W (n, 3)`` of every DOF (one running frame per joint: few sines)."""
-    parents, rest, axes, n_axes = S.parents, S.rest, S.axes, S.n_axes
-    dof_joint, dof_type, dof_k = S.dof_joint, S.dof_type, S.dof_k
-    fw, fx, fy, fz = 1.0, 0.0, 0.0, 0.0
-    for d in range(dof_joint.shape[0]):
-        t = dof_type[d]
-        k = dof_k[d]
-        if t != 0:
-            W[d, 0] = 1.0 if k == 0 else 0.0
-            W[d, 1] = 1.0 if k == 1 else 0.0
-            W[d, 2] = 1.0 if k == 2 else 0.0
-            continue
-        j = dof_joint[d]
-        if k == 0:
-            p = parents[j]
-            if p >= 0:
-                fw, fx, fy, fz = q_mul(WQ[p, 0], WQ[p, 1], WQ[p, 2], WQ[p, 3],
-                                      rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3])
-            else:
-                fw, fx, fy, fz = rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3]
-        v = q_rotate(fw, fx, fy, fz, axes[j, k, 0], axes[j, k, 1], axes[j, k, 2])
-        W[d, 0], W[d, 1], W[d, 2] = v[0], v[1], v[2]
-        if k + 1 < n_axes[j]:
-            r = q_axis(axes[j, k, 0], axes[j, k, 1], axes[j, k, 2], A[j, k])
-            fw, fx, fy, fz = q_mul(fw, fx, fy, fz, r[0], r[1], r[2], r[3])
-
-
 @nb.njit(cache=True, inline="always")
 def rotate_ball(j, wx, wy, wz, S, WQ, Q):  # pragma: no cover - compiled
     """Turn joint ``j`` by the world rotation vector ``w`` (its parent held): Q ← exp(Wp⁻¹ w) Q."""
@@ -555,7 +548,7 @@ def rotate_ball(j, wx, wy, wz, S, WQ, Q):  # pragma: no cover - compiled
     Q[j, 3] = r[3]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def apply_step(S, WQ, Q, A, root, delta, omega, work):  # pragma: no cover - compiled
     """State += delta (all DOFs at once, linearised at ``WQ``), then project moved joints."""
     modes = S.modes

@@ -9,8 +9,8 @@ import numba as nb
 import numpy as np
 
 from .._kernels.fk import fk_single
-from .._kernels.quat import q_log, q_mul, q_rotate
-from ._state import dof_axes, dof_axis, limits_hit
+from .._kernels.quat import q_axis, q_log, q_mul, q_rotate
+from ._state import dof_axis, limits_hit
 
 
 @nb.njit(cache=True, inline="always")
@@ -30,7 +30,7 @@ def ori_error(e, S, T, WQ):  # pragma: no cover - compiled
     return q_log(r[0], r[1], r[2], r[3])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def pole_goal(e, m, b, tpos, pole_pos, has_pos, eff_joint, WP):  # pragma: no cover - compiled
     """Where the pole joint ``m`` (above it: ``b``) of effector ``e`` should be: same distance
     from the base-target axis, turned into the half-plane of the pole. (Explicit arrays, not the
@@ -59,7 +59,7 @@ def pole_goal(e, m, b, tpos, pole_pos, has_pos, eff_joint, WP):  # pragma: no co
             WP[b, 2] + c * uz + r * dz / nd)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def errors(S, T, WQ, WP, ev, pos_err, ori_err):  # pragma: no cover - compiled
     """Fill the scaled error vector ``ev``; per-effector errors; returns ``0.5 |ev|²``."""
     inv = 1.0 / S.scale[0]
@@ -128,7 +128,7 @@ def score(T, pos_err, ori_err, tol, otol):  # pragma: no cover - compiled
     return s
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def column(d, S, T, WQ, WP, A, col):  # pragma: no cover - compiled
     """Jacobian column of DOF ``d`` (scaled rows) into ``col``."""
     inv = 1.0 / S.scale[0]
@@ -181,29 +181,43 @@ def column(d, S, T, WQ, WP, A, col):  # pragma: no cover - compiled
             col[r + 2] = s * (w[0] * ly - w[1] * lx)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def jacobian(S, T, WQ, WP, A, Jm):  # pragma: no cover - compiled
-    """The scaled Jacobian ``Jm (rows, n)`` of every task at the current state."""
+    """The scaled Jacobian ``Jm (rows, n)`` of every task at the current state. The DOF axes
+    come from one running frame per joint (few sines), the effector positions from
+    ``effector_pose``."""
     n = Jm.shape[1]
     E = S.eff_joint.shape[0]
-    W = np.empty((n, 3))
-    dof_axes(S, WQ, A, W)
-    P = np.empty((E, 3))
-    for e in range(E):
-        p = effector_pose(e, S, WQ, WP)
-        P[e, 0], P[e, 1], P[e, 2] = p[0], p[1], p[2]
     inv = 1.0 / S.scale[0]
     anc = S.anc
+    parents, rest, axes, n_axes = S.parents, S.rest, S.axes, S.n_axes
     eff_joint = S.eff_joint
-    dof_joint, dof_type = S.dof_joint, S.dof_type
+    dof_joint, dof_type, dof_k = S.dof_joint, S.dof_type, S.dof_k
     has_pos, has_ori, wpos, wori = T.has_pos, T.has_ori, T.wpos, T.wori
     row_pos, row_ori = T.row_pos, T.row_ori
     pole_joint, row_pole, pole_w = T.pole_joint, T.row_pole, T.pole_w
     Jm[:, :] = 0.0
+    fw, fx, fy, fz = 1.0, 0.0, 0.0, 0.0
     for d in range(n):
         j = dof_joint[d]
         t = dof_type[d]
-        wx, wy, wz = W[d, 0], W[d, 1], W[d, 2]
+        k = dof_k[d]
+        if t != 0:
+            wx = 1.0 if k == 0 else 0.0
+            wy = 1.0 if k == 1 else 0.0
+            wz = 1.0 if k == 2 else 0.0
+        else:
+            if k == 0:
+                pj = parents[j]
+                if pj >= 0:
+                    fw, fx, fy, fz = q_mul(WQ[pj, 0], WQ[pj, 1], WQ[pj, 2], WQ[pj, 3],
+                                           rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3])
+                else:
+                    fw, fx, fy, fz = rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3]
+            wx, wy, wz = q_rotate(fw, fx, fy, fz, axes[j, k, 0], axes[j, k, 1], axes[j, k, 2])
+            if k + 1 < n_axes[j]:
+                q = q_axis(axes[j, k, 0], axes[j, k, 1], axes[j, k, 2], A[j, k])
+                fw, fx, fy, fz = q_mul(fw, fx, fy, fz, q[0], q[1], q[2], q[3])
         for e in range(E):
             if not anc[j, eff_joint[e]]:
                 continue
@@ -215,7 +229,8 @@ def jacobian(S, T, WQ, WP, A, Jm):  # pragma: no cover - compiled
                     Jm[r + 1, d] = s * wy
                     Jm[r + 2, d] = s * wz
                 else:
-                    lx, ly, lz = P[e, 0] - WP[j, 0], P[e, 1] - WP[j, 1], P[e, 2] - WP[j, 2]
+                    p = effector_pose(e, S, WQ, WP)
+                    lx, ly, lz = p[0] - WP[j, 0], p[1] - WP[j, 1], p[2] - WP[j, 2]
                     s = wpos[e] * inv
                     Jm[r, d] = s * (wy * lz - wz * ly)
                     Jm[r + 1, d] = s * (wz * lx - wx * lz)
@@ -247,10 +262,12 @@ def finish(S, T, off, Q, A, root, margin, pos_err, ori_err, positions, at_limit)
     # pragma: no cover - compiled
     """Final errors (NaN where no such target), effector positions, joints on a limit."""
     J = Q.shape[0]
-    WQ = np.empty((J, 4))
-    WP = np.empty((J, 3))
+    m = T.n_rows[0]
+    buf = np.empty(7 * J + m + 12)
+    WQ = buf[0:4 * J].reshape((J, 4))
+    WP = buf[4 * J:7 * J].reshape((J, 3))
+    ev = buf[7 * J:7 * J + m]
     fk_single(S.parents, off, Q, root, WQ, WP)
-    ev = np.empty(T.n_rows[0])
     errors(S, T, WQ, WP, ev, pos_err, ori_err)
     for e in range(pos_err.shape[0]):
         p = effector_pose(e, S, WQ, WP)
@@ -259,4 +276,4 @@ def finish(S, T, off, Q, A, root, margin, pos_err, ori_err, positions, at_limit)
             pos_err[e] = np.nan
         if not T.has_ori[e]:
             ori_err[e] = np.nan
-    limits_hit(S, Q, A, at_limit, margin)
+    limits_hit(S, Q, A, at_limit, margin, buf[7 * J + m:])

@@ -52,7 +52,7 @@ def ccd_terms(e, S, T, WQ, WP, j, wx, wy, wz):  # pragma: no cover - compiled
     return k1, k2, k3
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def ccd_sweep(S, T, off, Q, A, root, WQ, WP, step, sensitivity, ev, col, work, pos_err,
               ori_err):  # pragma: no cover - compiled
     """One CCD pass over every DOF from the tips to the base (Welman's angle per axis)."""

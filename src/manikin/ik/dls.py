@@ -18,7 +18,7 @@ from .ccd import ccd_sweep
 DEFAULTS = {"max_iterations": 30, "step": 0.5, "sensitivity": 1.0, "nudges": 0}
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def cholesky_solve(M, b, k, x):  # pragma: no cover - compiled
     """Solve ``M x = b`` for symmetric positive definite ``M[:k, :k]`` (M overwritten)."""
     for i in range(k):
@@ -46,7 +46,7 @@ def cholesky_solve(M, b, k, x):  # pragma: no cover - compiled
         x[i] = s / M[i, i]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def dls_direction(Jm, ev, lam2, active, delta, M, y, tmp):  # pragma: no cover - compiled
     """``delta = Jᵀ (J Jᵀ + λ² I)⁻¹ e`` (or the n×n form when it is smaller) over the active
     columns; inactive DOFs get 0."""

@@ -18,11 +18,12 @@ from ._tasks import column, converged, errors
 DEFAULTS = {"max_iterations": 1000, "step": 0.5, "sensitivity": 1.0, "nudges": 3}
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def clamp_errors(T, ev, out, pmax, omax):  # pragma: no cover - compiled
     """``ev`` with each effector's position block clamped to ``pmax`` (chain lengths, times its
     weight) and orientation block to ``omax`` radians (Buss & Kim's error clamping)."""
-    out[:] = ev
+    for r in range(ev.shape[0]):
+        out[r] = ev[r]
     for e in range(T.row_pos.shape[0]):
         for r, lim in ((T.row_pos[e], pmax * T.wpos[e]), (T.row_ori[e], omax * T.wori[e])):
             if r < 0:
