@@ -21,8 +21,6 @@ from typing import NamedTuple
 
 import numba as nb
 import numpy as np
-from numba.core import cgutils, types
-from numba.core.extending import intrinsic
 
 from .._kernels.fk import fk_single
 from .._kernels.limits import (
@@ -196,26 +194,10 @@ class Output(NamedTuple):
     at_limit: np.ndarray  # (J,) 1.0 where a moved joint sits on a limit
 
 
-@intrinsic
-def borrowed(typingctx, a):  # pragma: no cover - compiled
-    """``a`` without its reference count (a view of the same memory that numba's reference
-    counting skips): for a kernel's array arguments, which the caller keeps alive for the whole
-    call. Views of a borrowed array are borrowed too, so the named tuples of ``unpack_problem``
-    cost no atomic increment and decrement each time they are passed to a function (~1 µs a
-    call for ``Static`` and ``Targets``). Never return one to Python."""
-    if not isinstance(a, types.Array):
-        return None
-
-    def codegen(context, builder, sig, args):
-        view = context.make_array(a)(context, builder, value=args[0])
-        view.meminfo = cgutils.get_null_value(view.meminfo.type)
-        view.parent = cgutils.get_null_value(view.parent.type)
-        return view._getvalue()
-
-    return a(a), codegen
-
-
-@nb.njit(cache=True)
+# The kernels that return arrays (views) say ``_nrt=True``: numba compiles a kernel that does not
+# say it with the flag of its first caller, and one first compiled for a ``_nrt=False`` caller
+# (``_attempts.solve_packed``) would return its views without a reference for NRT callers.
+@nb.njit(cache=True, _nrt=True)
 def unpack_problem(pi, pf):  # pragma: no cover - compiled
     """``(code, S, ti, F-buffer, off, fparams, iparams)`` from ``pack_problem``'s buffers."""
     code, n_si, n_ti, n_fi, n_sf = pi[0], pi[1], pi[2], pi[3], pi[4]
@@ -233,7 +215,7 @@ def unpack_problem(pi, pf):  # pragma: no cover - compiled
     return code, unpack_static(sf, si), ti, fi, off, fparams, iparams
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=True)
 def unpack_output(out, J, E):  # pragma: no cover - compiled
     """``Output`` views of a buffer of ``output_size(J, E)`` floats."""
     o = 13 * E
@@ -250,7 +232,7 @@ def unpack_output(out, J, E):  # pragma: no cover - compiled
     return Output(out[0:13 * E], Q, root, pos_err, ori_err, positions, out[o:o + J])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=True)
 def unpack_static(sf, si):  # pragma: no cover - compiled
     """``Static`` as views of the buffers ``pack_static`` wrote."""
     J, E, n, K = si[0], si[1], si[2], si[3]
@@ -299,7 +281,7 @@ def unpack_static(sf, si):  # pragma: no cover - compiled
                   eff_joint, eff_offset, order, scale)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=True)
 def unpack_targets(tf, ti):  # pragma: no cover - compiled
     """``Targets`` as views of ``tf`` (``target_values``) and ``ti`` (``target_layout``)."""
     E = (ti.shape[0] - 1) // 7

@@ -269,6 +269,14 @@ def finish(S, T, off, Q, A, root, margin, pos_err, ori_err, positions, at_limit)
     ev = buf[7 * J:7 * J + m]
     fk_single(S.parents, off, Q, root, WQ, WP)
     errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    report(S, T, WQ, WP, Q, A, margin, pos_err, ori_err, positions, at_limit, buf[7 * J + m:])
+
+
+@nb.njit(cache=True, _nrt=False)
+def report(S, T, WQ, WP, Q, A, margin, pos_err, ori_err, positions, at_limit, work):
+    # pragma: no cover - compiled
+    """``finish`` after the FK and ``errors`` of the final pose (``WQ``, ``WP``): NaN errors
+    where no such target, effector positions, joints on a limit (``work (12,)`` scratch)."""
     for e in range(pos_err.shape[0]):
         p = effector_pose(e, S, WQ, WP)
         positions[e, 0], positions[e, 1], positions[e, 2] = p[0], p[1], p[2]
@@ -276,4 +284,4 @@ def finish(S, T, off, Q, A, root, margin, pos_err, ori_err, positions, at_limit)
             pos_err[e] = np.nan
         if not T.has_ori[e]:
             ori_err[e] = np.nan
-    limits_hit(S, Q, A, at_limit, margin, buf[7 * J + m:])
+    limits_hit(S, Q, A, at_limit, margin, work)

@@ -101,7 +101,7 @@ def pack_tree(chain):
     return F
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=True)  # returns views: see _state.unpack_problem
 def unpack_tree(fi, J, E):  # pragma: no cover - compiled
     """The ``Tree`` in ``fi`` (``pack_tree``; header: K, number of children, number of aims)."""
     K, C, B = fi[0], fi[1], fi[2]
