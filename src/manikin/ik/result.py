@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -68,28 +68,48 @@ class IKResult:
 
 
 class PackedResult(IKResult):
-    """An ``IKResult`` of ``solve_ik``'s fast path: its arrays and pose are views of the solve's
-    buffer (``_state.Output``), made on first access (a caller that reads only ``converged``
-    pays for none of them). The same values, types and behaviour as ``IKResult``."""
+    """An ``IKResult`` of ``solve_ik``'s fast path, made from the solve's buffer
+    (``_state.Output``) and the kernel's return values; its fields are filled in on first
+    access (a caller that reads only ``converged`` pays for no array view). The same values,
+    types and behaviour as ``IKResult``."""
 
-    _LAZY = frozenset(("pose", "positions", "position_errors", "orientation_errors",
-                       "at_limit"))
+    @classmethod
+    def _from_solve(cls, plan, returned, out) -> PackedResult:
+        """``plan``: the ``solve._Prepared`` solved; ``returned``: ``_attempts.solve_packed``'s
+        tuple; ``out``: the buffer it filled."""
+        self = object.__new__(cls)
+        d = self.__dict__
+        d["_plan"] = plan
+        d["_returned"] = returned
+        d["_out"] = out
+        return self
+
+    def __reduce__(self):  # pickled as an ordinary IKResult
+        return (IKResult._make, ({name: getattr(self, name) for name in _FIELDS},))
 
     def __getattr__(self, name):
         d = self.__dict__
-        if name not in PackedResult._LAZY or "_out" not in d:
+        if name not in _FIELDS or "_plan" not in d:
             raise AttributeError(name)
-        from ._state import unpack_output
+        plan = d["_plan"]
+        _, iterations, converged, n_limit, restarts = d["_returned"]
+        if name in _ARRAYS:
+            from ._state import unpack_output
 
-        out = d["_out"]
-        E = len(d["effectors"])
-        names = d["_joint_names"]
-        o = unpack_output(out, d["_J"], E)
-        pose = object.__new__(Pose)
-        pose.__dict__.update(rotations=o.rotations, root_position=o.root_position,
-                             translations=None)
-        d.update(pose=pose, positions=o.positions, position_errors=o.position_errors,
-                 orientation_errors=o.orientation_errors,
-                 at_limit=(() if names is None
-                           else tuple(names[j] for j in np.flatnonzero(o.at_limit))))
+            # the same views as the compiled function makes, made by numpy (no boxing)
+            o = unpack_output.py_func(d["_out"], plan.J, plan.E)
+            pose = object.__new__(Pose)
+            pose.__dict__.update(rotations=o.rotations, root_position=o.root_position,
+                                 translations=None)
+            d.update(pose=pose, positions=o.positions, position_errors=o.position_errors,
+                     orientation_errors=o.orientation_errors,
+                     at_limit=(tuple(plan.joint_names[j] for j in np.flatnonzero(o.at_limit))
+                               if n_limit else ()))
+            del d["_plan"], d["_returned"], d["_out"]
+        d.update(converged=converged, iterations=iterations, effectors=plan.names,
+                 method=plan.method, restarts=restarts)
         return d[name]
+
+
+_FIELDS = frozenset(f.name for f in fields(IKResult))
+_ARRAYS = frozenset(("pose", "positions", "position_errors", "orientation_errors", "at_limit"))

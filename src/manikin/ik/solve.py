@@ -150,6 +150,27 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
     never changed. An unreachable target gives the closest pose the solver reaches toward it,
     with ``converged=False``.
     """
+    # fast path: the same skeleton, effectors and options as an earlier call (a drag, a
+    # benchmark, a fitting loop): everything but the pose and the target values was checked
+    # and packed then (``_Prepared``)
+    if (type(targets) is dict and type(pose) is Pose and not balance and soft_reach is None
+            and (seed is None or type(seed) is int)):
+        try:
+            key = (tuple(targets), method, tolerance, orientation_tolerance, max_iterations, step,
+                   sensitivity, restarts, nudges, seed, base, frozen, max_chain_length,
+                   move_root, type(max_iterations), type(restarts), type(nudges),
+                   type(move_root))
+            prep = skeleton._cache["ik.solve.prepared"].get(key)
+        except TypeError:  # an unhashable option (a list of frozen joints): no fast path
+            key = prep = None
+        except (KeyError, AttributeError):  # nothing prepared yet, or not a Skeleton
+            prep = None
+        if prep is not None:
+            result = prep.solve(pose, targets)
+            if result is not None:
+                return result
+    else:
+        key = None
     if method is None:
         method = default_method(skeleton)
     if balance:
@@ -170,26 +191,6 @@ def solve_ik(skeleton, pose, targets, method: str | None = None, tolerance: floa
                               max_iterations, step, sensitivity, restarts, nudges, seed, base,
                               frozen, max_chain_length, move_root, None, pin_feet, posture,
                               balance=balance, soft_reach=sr)
-    # fast path: the same skeleton, effectors and options as an earlier call (a drag, a
-    # benchmark, a fitting loop): everything but the pose and the target values was checked
-    # and packed then (``_Prepared``)
-    if type(targets) is dict and type(pose) is Pose and (seed is None or type(seed) is int):
-        try:
-            key = (tuple(targets), method, tolerance, orientation_tolerance, max_iterations, step,
-                   sensitivity, restarts, nudges, seed, base, frozen, max_chain_length,
-                   move_root, type(max_iterations), type(restarts), type(nudges),
-                   type(move_root))
-            prep = skeleton._cache["ik.solve.prepared"].get(key)
-        except TypeError:  # an unhashable option (a list of frozen joints): no fast path
-            key = prep = None
-        except (KeyError, AttributeError):  # nothing prepared yet, or not a Skeleton
-            prep = None
-        if prep is not None:
-            result = prep.solve(pose, targets)
-            if result is not None:
-                return result
-    else:
-        key = None
     result = _solve_checked(skeleton, pose, targets, method, tolerance, orientation_tolerance,
                             max_iterations, step, sensitivity, restarts, nudges, seed, base,
                             frozen, max_chain_length, move_root, key, pin_feet, posture)
@@ -269,7 +270,7 @@ def _solve_checked(skeleton, pose, targets, method, tolerance, orientation_toler
     iparams = (max_it, nudges, restarts, _seed(seed))
     prep = _Prepared(skeleton, chain, names, sigs, ti, fi, _CODES[method], off, fparams,
                      iparams, method)
-    out = np.zeros(prep.size)
+    out = prep.blank.copy()
     target_values(solved, len(names), out)
     status, total, conv, n_limit, used = solve_packed(prep.pi, prep.pf, Q, root, out)
     if status < 0:
@@ -326,7 +327,7 @@ class _Prepared:
     skeleton (``skeleton.cached``): a later call with the same options only writes the target
     values and calls the kernel with the pose."""
 
-    __slots__ = ("names", "sigs", "pos_only", "method", "J", "E", "size", "pi", "pf",
+    __slots__ = ("names", "sigs", "pos_only", "method", "J", "E", "blank", "pi", "pf",
                  "joint_names")
 
     def __init__(self, skeleton, chain, names, sigs, ti, fi, code, off, fparams, iparams,
@@ -335,27 +336,17 @@ class _Prepared:
         self.sigs = sigs
         self.pos_only = all(s == (True, False, False, None) for s in sigs)
         self.method = method
-        self.J = len(skeleton.names)
-        self.E = len(names)
-        self.size = output_size(self.J, self.E)
+        self.J = J = len(skeleton.names)
+        self.E = E = len(names)
+        #: the per-call buffer before the target values: zeros, the weights 1 (the default)
+        self.blank = np.zeros(output_size(J, E))
+        self.blank[7 * E:9 * E] = 1.0
         self.pi, self.pf = pack_problem(chain, ti, fi, code, off, fparams, iparams)
         self.joint_names = skeleton.names
 
     def solve(self, pose, targets):
         """The solve, or ``None`` when this call needs the checked path (another target layout,
         a pose that is not plain float64 arrays of the right shapes, a bad value)."""
-        E = self.E
-        sigs = self.sigs
-        e = 0
-        for t in targets.values():
-            if type(t) is not Target:
-                return None
-            if self.pos_only:
-                if t.orientation is not None or t.pole is not None or t.position is None:
-                    return None
-            elif signature(t) != sigs[e]:
-                return None
-            e += 1
         rotations = pose.rotations
         root_position = pose.root_position
         if (pose.translations is not None or type(rotations) is not np.ndarray
@@ -363,13 +354,28 @@ class _Prepared:
                 or root_position.dtype is not _F64 or rotations.shape != (self.J, 4)
                 or root_position.shape != (3,)):
             return None
-        out = np.zeros(self.size)
-        target_values(targets.values(), E, out)
-        status, total, conv, n_limit, used = solve_packed(self.pi, self.pf, rotations,
-                                                          root_position, out)
-        if status < 0:
+        out = self.blank.copy()
+        if self.pos_only:  # positions only: write them, and the weights that are not 1
+            E = self.E
+            e = 0
+            for t in targets.values():
+                if type(t) is not Target or t.orientation is not None or t.pole is not None:
+                    return None
+                out[3 * e:3 * e + 3] = t.position
+                w = t.weight
+                if w != 1.0 or t.orientation_weight != 1.0:
+                    out[7 * E + e] = w
+                    out[8 * E + e] = t.orientation_weight * w
+                e += 1
+        else:
+            sigs = self.sigs
+            e = 0
+            for t in targets.values():
+                if type(t) is not Target or signature(t) != sigs[e]:
+                    return None
+                e += 1
+            target_values(targets.values(), self.E, out)
+        r = solve_packed(self.pi, self.pf, rotations, root_position, out)
+        if r[0] < 0:
             return None  # the checked path raises the error
-        return PackedResult._make({
-            "converged": bool(conv), "iterations": int(total), "effectors": self.names,
-            "method": self.method, "restarts": used, "_out": out, "_J": self.J, "_joint_names":
-            self.joint_names if n_limit else None})
+        return PackedResult._from_solve(self, r, out)
