@@ -185,22 +185,29 @@ def run_manikin(problem: Problem, method: str, full: bool, n: int) -> Row:
     return row
 
 
+OVERHEAD_BATCH = 20  # calls per timed batch of the overhead row
+
+
 def run_overhead(problem: Problem, n: int) -> Row:
     """``solve_ik`` on a target the start pose already reaches: 0 iterations, so the time is
-    the per-call cost around the solver kernel (checks, chain lookup, result)."""
+    the per-call cost around the solver kernel (checks, chain lookup, result). Timed in ``n``
+    batches of ``OVERHEAD_BATCH`` calls (each reading ``converged``), the time per call of each
+    batch: one read of the thread's CPU clock costs ~1.5 µs here, too much next to the call."""
     sk = problem.skeleton
     start = pose_from_configuration(sk, problem.start)
     wr, wp = fk(sk, problem.start)
     tg = {TIP: manikin.Target(position=wp[problem.tip])}
     row = Row("manikin dls, target already reached", problem.name, "position",
-              note="per-call overhead (0 iterations)")
+              note=f"per-call overhead (0 iterations), batches of {OVERHEAD_BATCH} calls")
     manikin.solve_ik(sk, start, tg)
     for _ in range(n):
         t0, c0 = time.perf_counter(), time.thread_time()
-        res = manikin.solve_ik(sk, start, tg)
-        row.times.append(time.perf_counter() - t0)
-        row.cpu.append(time.thread_time() - c0)
-        row.ok.append(bool(res.converged))
+        for _ in range(OVERHEAD_BATCH):
+            res = manikin.solve_ik(sk, start, tg)
+            ok = res.converged
+        row.times.append((time.perf_counter() - t0) / OVERHEAD_BATCH)
+        row.cpu.append((time.thread_time() - c0) / OVERHEAD_BATCH)
+        row.ok.append(bool(ok))
         row.iterations.append(int(res.iterations))
     return row
 

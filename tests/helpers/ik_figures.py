@@ -6,7 +6,14 @@ import math
 
 import numpy as np
 
+from manikin.kinematics import end_site_positions, forward_kinematics
 from manikin.skeleton import EndSite, Joint, Skeleton
+
+
+def hand_position(sk, pose) -> np.ndarray:
+    """World position ``(3,)`` of the end site ``hand`` (``arm7``) at ``pose``."""
+    wr, wp = forward_kinematics(sk, pose.rotations, pose.root_position)
+    return end_site_positions(sk, wr, wp)[sk.end_site_names.index("hand")]
 
 
 def arm7() -> Skeleton:

@@ -7,20 +7,15 @@ import math
 
 import numpy as np
 import pytest
-from helpers.ik_figures import BODY_EFFECTORS, arm7, free_chain, reachable
+from helpers.ik_figures import BODY_EFFECTORS, arm7, free_chain, hand_position, reachable
 
 import manikin
 from manikin.constraints import coordinates_from_rotations, within_limits
 from manikin.errors import ManikinError, ShapeError, SkeletonError, UnknownJointError
 from manikin.ik import METHODS, Target, TargetError
-from manikin.kinematics import end_site_positions, forward_kinematics
+from manikin.kinematics import forward_kinematics
 from manikin.rotations import quat_angle_between
 from manikin.skeleton import Pose
-
-
-def hand_position(sk, pose):
-    wr, wp = forward_kinematics(sk, pose.rotations, pose.root_position)
-    return end_site_positions(sk, wr, wp)[0]
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -8,7 +8,7 @@ import pickle
 
 import numpy as np
 import pytest
-from helpers.ik_figures import arm7, hard_arm
+from helpers.ik_figures import arm7, hand_position, hard_arm
 
 import manikin
 from manikin.ik import METHODS, IKResult, Target, get_chain
@@ -27,14 +27,8 @@ from manikin.ik._state import (
     unpack_targets,
 )
 from manikin.ik.fabrik import NO_TREE, Tree, pack_tree, unpack_tree
-from manikin.kinematics import end_site_positions, forward_kinematics
 
 SOLVERS = tuple(m for m in METHODS if m != "natural")
-
-
-def hand_position(sk, pose):
-    wr, wp = forward_kinematics(sk, pose.rotations, pose.root_position)
-    return end_site_positions(sk, wr, wp)[sk.end_site_names.index("hand")]
 
 
 @pytest.mark.parametrize("method", SOLVERS)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .._kernels.fk import fk_single
 from ._state import (
     check_pose,
     init_state,
@@ -17,7 +16,7 @@ from ._state import (
     unpack_problem,
     unpack_targets,
 )
-from ._tasks import converged, errors, finish, report, score
+from ._tasks import evaluate, finish, report, score
 from .ccd import solve_ccd
 from .dls import solve_dls
 from .fabrik import solve_fabrik, unpack_tree
@@ -81,9 +80,7 @@ def solve_all(code, S, tf, ti, fi, off, Q, root, fparams, iparams, pos_err, ori_
     tol, otol = fparams[0], fparams[1]
     total = 0
     used = 0
-    fk_single(S.parents, off, Q, root, WQ, WP)
-    errors(S, T, WQ, WP, ev, pos_err, ori_err)
-    conv = converged(T, pos_err, ori_err, tol, otol)
+    _, conv = evaluate(S, T, off, Q, root, WQ, WP, ev, pos_err, ori_err, tol, otol)
     if conv:  # reached already: every method would stop before its first iteration
         report(S, T, WQ, WP, Q, A, fparams[4], pos_err, ori_err, positions, at_limit, work)
     else:

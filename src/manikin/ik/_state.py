@@ -25,6 +25,7 @@ import numpy as np
 from .._kernels.fk import fk_single
 from .._kernels.limits import (
     clamp_angle,
+    clamp_euler,
     euler_from_motion,
     motion_from_euler,
     project_euler_motion,
@@ -309,6 +310,15 @@ def set_from_coords(j, S, Q, A):  # pragma: no cover - compiled
     Q[j, 3] = r[3]
 
 
+@nb.njit(cache=True, inline="always")
+def clamp_coords(j, S, Q, A):  # pragma: no cover - compiled
+    """Clamp the Euler angles ``A[j]`` of mode-1 joint ``j`` into its limits (on the circle)
+    and set ``Q[j]`` from them; True if one sits on a bound."""
+    hit = clamp_euler(A[j], S.lower[j], S.upper[j], S.n_axes[j])
+    set_from_coords(j, S, Q, A)
+    return hit
+
+
 @nb.njit(cache=True, _nrt=False)
 def project_joint(j, S, Q, A, work):  # pragma: no cover - compiled
     """Bring joint ``j`` of the state inside its limits; returns True if it sits on one."""
@@ -316,15 +326,7 @@ def project_joint(j, S, Q, A, work):  # pragma: no cover - compiled
     axes, n_axes, lower, upper = S.axes, S.n_axes, S.lower, S.upper
     mode = modes[j]
     if mode == 1:
-        n = n_axes[j]
-        hit = False
-        for k in range(n):
-            a = clamp_angle(A[j, k], lower[j, k], upper[j, k])
-            A[j, k] = a
-            if a <= lower[j, k] + _AT or a >= upper[j, k] - _AT:
-                hit = True
-        set_from_coords(j, S, Q, A)
-        return hit
+        return clamp_coords(j, S, Q, A)
     if mode == 2:
         rw, rx, ry, rz = rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3]
         q = Q[j]
@@ -349,7 +351,7 @@ def project_joint(j, S, Q, A, work):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def init_state(S, Q, A, at_limit):  # pragma: no cover - compiled
     """Normalise, read the Euler coordinates of mode-1 joints and project every moved joint."""
-    rest, modes, axes, n_axes, lower, upper = S.rest, S.modes, S.axes, S.n_axes, S.lower, S.upper
+    rest, modes, axes, n_axes = S.rest, S.modes, S.axes, S.n_axes
     work = np.empty(6)
     for j in range(Q.shape[0]):
         nq = math.sqrt(Q[j, 0] ** 2 + Q[j, 1] ** 2 + Q[j, 2] ** 2 + Q[j, 3] ** 2)
@@ -372,23 +374,9 @@ def init_state(S, Q, A, at_limit):  # pragma: no cover - compiled
                     d2 += abs(work[3 + k] - clamp_angle(work[3 + k], lo[k], hi[k]))
                 if d2 < d1 - 1e-12:
                     work[0], work[1], work[2] = work[3], work[4], work[5]
-            # project_joint's Euler branch, written out (the same arithmetic)
-            hit = False
-            mw, mx, my, mz = 1.0, 0.0, 0.0, 0.0
             for k in range(n):
-                a = clamp_angle(work[k], lower[j, k], upper[j, k])
-                A[j, k] = a
-                if a <= lower[j, k] + _AT or a >= upper[j, k] - _AT:
-                    hit = True
-                r = q_axis(axes[j, k, 0], axes[j, k, 1], axes[j, k, 2], a)
-                mw, mx, my, mz = q_mul(mw, mx, my, mz, r[0], r[1], r[2], r[3])
-            r = q_mul(rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3], mw, mx, my, mz)
-            Q[j, 0] = r[0]
-            Q[j, 1] = r[1]
-            Q[j, 2] = r[2]
-            Q[j, 3] = r[3]
-            at_limit[j] = hit
-        elif modes[j] != 0:
+                A[j, k] = work[k]
+        if modes[j] != 0:
             at_limit[j] = project_joint(j, S, Q, A, work)
         else:
             at_limit[j] = False
@@ -550,27 +538,10 @@ def apply_step(S, WQ, Q, A, root, delta, omega, work):  # pragma: no cover - com
             omega[j, k] += delta[d]
         else:
             root[k] += scale * delta[d]
-    rest, axes, n_axes, lower, upper = S.rest, S.axes, S.n_axes, S.lower, S.upper
     for j in range(J):
         mode = modes[j]
         if mode == 1:
-            # project_joint's Euler branch, written out (the same arithmetic): one call per
-            # joint less, and no per-call unpacking of S (this is the hot loop of every solver)
-            mw, mx, my, mz = 1.0, 0.0, 0.0, 0.0
-            for k in range(n_axes[j]):
-                a = A[j, k]
-                lo = lower[j, k]
-                hi = upper[j, k]
-                if not lo <= a <= hi:
-                    a = clamp_angle(a, lo, hi)
-                    A[j, k] = a
-                r = q_axis(axes[j, k, 0], axes[j, k, 1], axes[j, k, 2], a)
-                mw, mx, my, mz = q_mul(mw, mx, my, mz, r[0], r[1], r[2], r[3])
-            r = q_mul(rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3], mw, mx, my, mz)
-            Q[j, 0] = r[0]
-            Q[j, 1] = r[1]
-            Q[j, 2] = r[2]
-            Q[j, 3] = r[3]
+            clamp_coords(j, S, Q, A)
         elif mode == 2:
             rotate_ball(j, omega[j, 0], omega[j, 1], omega[j, 2], S, WQ, Q)
             project_joint(j, S, Q, A, work)

@@ -4,13 +4,14 @@ solver asks of the current pose."""
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
 from .._kernels.fk import fk_single
 from .._kernels.quat import q_axis, q_log, q_mul, q_rotate
-from ._state import dof_axis, limits_hit
+from ._state import apply_step, dof_axis, limits_hit
 
 
 @nb.njit(cache=True, inline="always")
@@ -285,3 +286,116 @@ def report(S, T, WQ, WP, Q, A, margin, pos_err, ori_err, positions, at_limit, wo
         if not T.has_ori[e]:
             ori_err[e] = np.nan
     limits_hit(S, Q, A, at_limit, margin, work)
+
+
+# ---- the loop of every solver -----------------------------------------------------------------
+
+@nb.njit(cache=True, _nrt=False)
+def evaluate(S, T, off, Q, root, WQ, WP, ev, pos_err, ori_err, tol, otol):
+    # pragma: no cover - compiled
+    """FK of the state into ``WQ, WP`` and its errors: returns ``(0.5 |ev|², converged)``."""
+    fk_single(S.parents, off, Q, root, WQ, WP)
+    E = errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    return E, converged(T, pos_err, ori_err, tol, otol)
+
+
+@nb.njit(cache=True, inline="always")
+def stalled(E, E2, stall):  # pragma: no cover - compiled
+    """The count of iterations in a row that lowered the error ``E`` to ``E2`` by less than
+    1e-7 of it (the solvers stop after a few)."""
+    return stall + 1 if E - E2 < 1e-7 * E + 1e-30 else 0
+
+
+@nb.njit(cache=True, _nrt=False)
+def settle(S, T, WQ, WP, ev, pos_err, ori_err, tol, otol, E, stall):
+    # pragma: no cover - compiled
+    """After a sweep of the CCD family (FK in ``WQ, WP``): ``(error, converged, stall)``."""
+    E2 = errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    return E2, converged(T, pos_err, ori_err, tol, otol), stalled(E, E2, stall)
+
+
+class Trial(NamedTuple):
+    """Work arrays of the solvers that try a step before taking it (dls, Jacobian transpose):
+    the current pose's FK and error vector, the trial state with its FK and errors, the step
+    and ``apply_step``'s scratch."""
+
+    WQ: np.ndarray  # (J, 4) world rotations of the state
+    WP: np.ndarray  # (J, 3)
+    ev: np.ndarray  # (m,) its error vector
+    Q2: np.ndarray  # (J, 4) the trial
+    A2: np.ndarray  # (J, 3)
+    root2: np.ndarray  # (3,)
+    WQ2: np.ndarray  # (J, 4)
+    WP2: np.ndarray  # (J, 3)
+    ev2: np.ndarray  # (m,)
+    pe2: np.ndarray  # (E,)
+    oe2: np.ndarray  # (E,)
+    delta: np.ndarray  # (n,) the step
+    omega: np.ndarray  # (J, 3) scratch
+    work: np.ndarray  # (6,) scratch
+
+
+@nb.njit(cache=True, _nrt=True)  # returns views: see _state.unpack_problem
+def trial_buffers(J, m, E, n):  # pragma: no cover - compiled
+    """A ``Trial`` in one allocation."""
+    buf = np.empty(24 * J + 3 + 2 * m + 2 * E + n + 6)
+    WQ = buf[0:4 * J].reshape((J, 4))
+    WP = buf[4 * J:7 * J].reshape((J, 3))
+    Q2 = buf[7 * J:11 * J].reshape((J, 4))
+    A2 = buf[11 * J:14 * J].reshape((J, 3))
+    WQ2 = buf[14 * J:18 * J].reshape((J, 4))
+    WP2 = buf[18 * J:21 * J].reshape((J, 3))
+    omega = buf[21 * J:24 * J].reshape((J, 3))
+    o = 24 * J
+    root2 = buf[o:o + 3]
+    ev = buf[o + 3:o + 3 + m]
+    ev2 = buf[o + 3 + m:o + 3 + 2 * m]
+    o += 3 + 2 * m
+    pe2 = buf[o:o + E]
+    oe2 = buf[o + E:o + 2 * E]
+    o += 2 * E
+    return Trial(WQ, WP, ev, Q2, A2, root2, WQ2, WP2, ev2, pe2, oe2, buf[o:o + n],
+                 omega, buf[o + n:o + n + 6])
+
+
+@nb.njit(cache=True, _nrt=False)
+def try_step(S, T, off, Q, A, root, step, W):  # pragma: no cover - compiled
+    """Scale the step ``W.delta`` so that no DOF moves more than ``step``, apply it to a copy
+    of the state (linearised at ``W.WQ``): the trial; returns its error (``errors``)."""
+    delta = W.delta
+    big = 0.0
+    for d in range(delta.shape[0]):
+        big = max(big, abs(delta[d]))
+    if big > step:
+        for d in range(delta.shape[0]):
+            delta[d] *= step / big
+    Q2, A2, root2 = W.Q2, W.A2, W.root2
+    for j in range(Q.shape[0]):
+        for c in range(4):
+            Q2[j, c] = Q[j, c]
+        for c in range(3):
+            A2[j, c] = A[j, c]
+    for c in range(3):
+        root2[c] = root[c]
+    apply_step(S, W.WQ, Q2, A2, root2, delta, W.omega, W.work)
+    fk_single(S.parents, off, Q2, root2, W.WQ2, W.WP2)
+    return errors(S, T, W.WQ2, W.WP2, W.ev2, W.pe2, W.oe2)
+
+
+@nb.njit(cache=True, _nrt=False)
+def take_step(Q, A, root, pos_err, ori_err, W):  # pragma: no cover - compiled
+    """The trial of ``try_step`` becomes the state (with its FK and errors)."""
+    for j in range(Q.shape[0]):
+        for c in range(4):
+            Q[j, c] = W.Q2[j, c]
+            W.WQ[j, c] = W.WQ2[j, c]
+        for c in range(3):
+            A[j, c] = W.A2[j, c]
+            W.WP[j, c] = W.WP2[j, c]
+    for c in range(3):
+        root[c] = W.root2[c]
+    for r in range(W.ev.shape[0]):
+        W.ev[r] = W.ev2[r]
+    for e in range(pos_err.shape[0]):
+        pos_err[e] = W.pe2[e]
+        ori_err[e] = W.oe2[e]

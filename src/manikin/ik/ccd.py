@@ -13,7 +13,7 @@ import numpy as np
 from .._kernels.fk import fk_single
 from .._kernels.quat import q_rotate
 from ._state import dof_axis, step_dof
-from ._tasks import column, converged, effector_pose, errors
+from ._tasks import column, effector_pose, errors, evaluate, settle
 
 DEFAULTS = {"max_iterations": 1000, "step": 1.0, "sensitivity": 1.0, "nudges": 3}
 
@@ -84,12 +84,29 @@ def ccd_sweep(S, T, off, Q, A, root, WQ, WP, step, sensitivity, ev, col, work, p
                 k1 += a
                 k2 += b
                 k3 += c
-        if abs(k3) < 1e-300 and k2 - k1 >= 0.0:
-            continue
-        phi = math.atan2(k3, k2 - k1) * sensitivity
-        phi = max(-step, min(step, phi))
-        step_dof(dd, S, WQ, Q, A, root, phi, work)
-        fk_single(S.parents, off, Q, root, WQ, WP)
+        turn(dd, S, off, Q, A, root, WQ, WP, k1, k2, k3, step, sensitivity, work)
+
+
+@nb.njit(cache=True, inline="always")
+def turn(d, S, off, Q, A, root, WQ, WP, k1, k2, k3, step, sensitivity, work):
+    # pragma: no cover - compiled
+    """Turn DOF ``d`` by the angle that maximises ``k1 (1 - cos φ) + k2 cos φ + k3 sin φ``
+    (Welman), times ``sensitivity``, at most ``step``; the FK ``WQ, WP`` follows."""
+    if abs(k3) < 1e-300 and k2 - k1 >= 0.0:
+        return
+    phi = math.atan2(k3, k2 - k1) * sensitivity
+    phi = max(-step, min(step, phi))
+    step_dof(d, S, WQ, Q, A, root, phi, work)
+    fk_single(S.parents, off, Q, root, WQ, WP)
+
+
+@nb.njit(cache=True, _nrt=True)  # returns views: see _state.unpack_problem
+def sweep_buffers(J, m):  # pragma: no cover - compiled
+    """``(WQ (J, 4), WP (J, 3), ev (m,), col (m,), work (6,))``: the FK, error vector, a
+    Jacobian column and scratch of the CCD family's solvers, in one allocation."""
+    buf = np.empty(7 * J + 2 * m + 6)
+    return (buf[0:4 * J].reshape((J, 4)), buf[4 * J:7 * J].reshape((J, 3)),
+            buf[7 * J:7 * J + m], buf[7 * J + m:7 * J + 2 * m], buf[7 * J + 2 * m:])
 
 
 @nb.njit(cache=True)
@@ -98,26 +115,15 @@ def solve_ccd(S, T, off, Q, A, root, tol, otol, max_iter, step, sensitivity, pos
     """Cyclic coordinate descent with position and orientation error (Welman 1993): each DOF
     from the tips to the base turns by the angle that maximises the summed objective of the
     effectors it moves, scaled by ``sensitivity``, at once; several effectors share joints."""
-    J = Q.shape[0]
-    m = T.n_rows[0]
-    WQ = np.empty((J, 4))
-    WP = np.empty((J, 3))
-    ev = np.empty(m)
-    col = np.empty(m)
-    work = np.empty(6)
-    fk_single(S.parents, off, Q, root, WQ, WP)
-    E = errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    WQ, WP, ev, col, work = sweep_buffers(Q.shape[0], T.n_rows[0])
+    E, conv = evaluate(S, T, off, Q, root, WQ, WP, ev, pos_err, ori_err, tol, otol)
     it = 0
     stall = 0
-    conv = converged(T, pos_err, ori_err, tol, otol)
     while not conv and it < max_iter:
         it += 1
         ccd_sweep(S, T, off, Q, A, root, WQ, WP, step, sensitivity, ev, col, work, pos_err,
                   ori_err)
-        E2 = errors(S, T, WQ, WP, ev, pos_err, ori_err)
-        conv = converged(T, pos_err, ori_err, tol, otol)
-        stall = stall + 1 if E - E2 < 1e-7 * E + 1e-30 else 0
-        E = E2
+        E, conv, stall = settle(S, T, WQ, WP, ev, pos_err, ori_err, tol, otol, E, stall)
         if stall >= 10:
             break
     return it, conv

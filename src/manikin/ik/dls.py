@@ -10,9 +10,17 @@ import math
 import numba as nb
 import numpy as np
 
-from .._kernels.fk import fk_single
-from ._state import apply_step, locked
-from ._tasks import converged, errors, jacobian
+from ._state import locked
+from ._tasks import (
+    converged,
+    errors,
+    evaluate,
+    jacobian,
+    stalled,
+    take_step,
+    trial_buffers,
+    try_step,
+)
 from .ccd import ccd_sweep
 
 DEFAULTS = {"max_iterations": 30, "step": 0.5, "sensitivity": 1.0, "nudges": 0}
@@ -99,54 +107,19 @@ def solve_dls(S, T, off, Q, A, root, tol, otol, max_iter, step, pos_err, ori_err
     J = Q.shape[0]
     n = S.dof_joint.shape[0]
     m = T.n_rows[0]
-    E = pos_err.shape[0]
     k = min(m, n)
-    # one allocation for all the work arrays
-    buf = np.empty(24 * J + 3 + 2 * m + 2 * E + m * n + k * k + k + 2 * n + 6)
-    o = 0
-    WQ = buf[o:o + 4 * J].reshape((J, 4))
-    o += 4 * J
-    WP = buf[o:o + 3 * J].reshape((J, 3))
-    o += 3 * J
-    WQ2 = buf[o:o + 4 * J].reshape((J, 4))
-    o += 4 * J
-    WP2 = buf[o:o + 3 * J].reshape((J, 3))
-    o += 3 * J
-    Q2 = buf[o:o + 4 * J].reshape((J, 4))
-    o += 4 * J
-    A2 = buf[o:o + 3 * J].reshape((J, 3))
-    o += 3 * J
-    omega = buf[o:o + 3 * J].reshape((J, 3))
-    o += 3 * J
-    root2 = buf[o:o + 3]
-    o += 3
-    ev = buf[o:o + m]
-    o += m
-    ev2 = buf[o:o + m]
-    o += m
-    pe2 = buf[o:o + E]
-    o += E
-    oe2 = buf[o:o + E]
-    o += E
-    Jm = buf[o:o + m * n].reshape((m, n))
-    o += m * n
-    M = buf[o:o + k * k].reshape((k, k))
-    o += k * k
-    y = buf[o:o + k]
-    o += k
-    tmp = buf[o:o + n]
-    o += n
-    delta = buf[o:o + n]
-    o += n
-    work = buf[o:o + 6]
+    W = trial_buffers(J, m, pos_err.shape[0], n)
+    WQ, WP, ev, delta, work = W.WQ, W.WP, W.ev, W.delta, W.work
+    Jm = np.empty((m, n))
+    M = np.empty((k, k))
+    y = np.empty(k)
+    tmp = np.empty(n)
     active = np.ones(n, np.bool_)
-    fk_single(S.parents, off, Q, root, WQ, WP)
-    E = errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    E, conv = evaluate(S, T, off, Q, root, WQ, WP, ev, pos_err, ori_err, tol, otol)
     mu = 1.0
     it = 0
     escapes = 2
     stall = 0
-    conv = converged(T, pos_err, ori_err, tol, otol)
     while not conv and it < max_iter:
         it += 1
         jacobian(S, T, WQ, WP, A, Jm)
@@ -162,29 +135,10 @@ def solve_dls(S, T, off, Q, A, root, tol, otol, max_iter, step, pos_err, ori_err
                     again = True
             if not again:
                 break
-        big = 0.0
-        for d in range(n):
-            big = max(big, abs(delta[d]))
-        if big > step:
-            for d in range(n):
-                delta[d] *= step / big
-        Q2[:] = Q
-        A2[:] = A
-        root2[:] = root
-        apply_step(S, WQ, Q2, A2, root2, delta, omega, work)
-        fk_single(S.parents, off, Q2, root2, WQ2, WP2)
-        E2 = errors(S, T, WQ2, WP2, ev2, pe2, oe2)
+        E2 = try_step(S, T, off, Q, A, root, step, W)
         if E2 < E:
-            gain = E - E2
-            Q[:] = Q2
-            A[:] = A2
-            root[:] = root2
-            WQ, WQ2 = WQ2, WQ
-            WP, WP2 = WP2, WP
-            ev, ev2 = ev2, ev
-            pos_err[:] = pe2
-            ori_err[:] = oe2
-            stall = stall + 1 if gain < 1e-7 * E + 1e-30 else 0
+            take_step(Q, A, root, pos_err, ori_err, W)
+            stall = stalled(E, E2, stall)
             E = E2
             mu = max(mu * 0.3, 1e-4)
             conv = converged(T, pos_err, ori_err, tol, otol)
@@ -196,7 +150,7 @@ def solve_dls(S, T, off, Q, A, root, tol, otol, max_iter, step, pos_err, ori_err
             # joint): a few CCD sweeps leave it, then damped least squares resumes
             escapes -= 1
             for _ in range(8):
-                ccd_sweep(S, T, off, Q, A, root, WQ, WP, 1.0, 1.0, ev2, ev, work, pos_err,
+                ccd_sweep(S, T, off, Q, A, root, WQ, WP, 1.0, 1.0, W.ev2, ev, work, pos_err,
                           ori_err)
                 it += 1
             E = errors(S, T, WQ, WP, ev, pos_err, ori_err)

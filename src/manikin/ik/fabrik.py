@@ -11,11 +11,10 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from .._kernels.fk import fk_single
 from .._kernels.quat import q_rotate
-from ._state import dof_axis, step_dof
-from ._tasks import converged, effector_pose, errors
-from .ccd import ccd_sweep
+from ._state import dof_axis
+from ._tasks import effector_pose, evaluate, settle
+from .ccd import ccd_sweep, sweep_buffers, turn
 
 DEFAULTS = {"max_iterations": 300, "step": 3.2, "sensitivity": 1.0, "nudges": 3}
 
@@ -138,18 +137,13 @@ def solve_fabrik(S, T, F, off, Q, A, root, tol, otol, max_iter, step, sensitivit
     E = T.row_pos.shape[0]
     nodes, parent, cs, ch, bs, bt = F
     N = J + E
-    WQ = np.empty((J, 4))
-    WP = np.empty((J, 3))
-    m = T.n_rows[0]
-    ev = np.empty(m)
-    work = np.empty(6)
+    WQ, WP, ev, col, work = sweep_buffers(J, T.n_rows[0])
     P = np.empty((N, 3))
     Pb = np.empty((N, 3))
     Pf = np.empty((N, 3))
     L = np.zeros(N)
     goal = np.zeros(N, np.bool_)
     pin = np.zeros(N, np.bool_)
-    col = np.empty(m)
     any_ori = False
     for e in range(E):
         if T.has_ori[e]:
@@ -161,11 +155,9 @@ def solve_fabrik(S, T, F, off, Q, A, root, tol, otol, max_iter, step, sensitivit
         for c in range(cs[i], cs[i + 1]):
             if goal[ch[c]]:
                 goal[i] = True
-    fk_single(S.parents, off, Q, root, WQ, WP)
-    E0 = errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    E0, conv = evaluate(S, T, off, Q, root, WQ, WP, ev, pos_err, ori_err, tol, otol)
     it = 0
     stall = 0
-    conv = converged(T, pos_err, ori_err, tol, otol)
     n = S.dof_joint.shape[0]
     eps = 1e-9 * S.scale[0]
     while not conv and it < max_iter:
@@ -280,19 +272,11 @@ def solve_fabrik(S, T, F, off, Q, A, root, tol, otol, max_iter, step, sensitivit
                 k2 += dx * hx + dy * hy + dz * hz
                 k3 += (w[0] * (hy * dz - hz * dy) + w[1] * (hz * dx - hx * dz)
                        + w[2] * (hx * dy - hy * dx))
-            if abs(k3) < 1e-300 and k2 - k1 >= 0.0:
-                continue
-            phi = math.atan2(k3, k2 - k1) * sensitivity
-            phi = max(-step, min(step, phi))
-            step_dof(d, S, WQ, Q, A, root, phi, work)
-            fk_single(S.parents, off, Q, root, WQ, WP)
+            turn(d, S, off, Q, A, root, WQ, WP, k1, k2, k3, step, sensitivity, work)
         if any_ori:  # orientation targets: a Welman CCD pass after the FABRIK positions
             ccd_sweep(S, T, off, Q, A, root, WQ, WP, step, sensitivity, ev, col, work, pos_err,
                       ori_err)
-        E2 = errors(S, T, WQ, WP, ev, pos_err, ori_err)
-        conv = converged(T, pos_err, ori_err, tol, otol)
-        stall = stall + 1 if E0 - E2 < 1e-7 * E0 + 1e-30 else 0
-        E0 = E2
+        E0, conv, stall = settle(S, T, WQ, WP, ev, pos_err, ori_err, tol, otol, E0, stall)
         if stall >= 10:
             break
     return it, conv

@@ -13,7 +13,8 @@ import numpy as np
 
 from .._kernels.fk import fk_single
 from ._state import step_dof
-from ._tasks import column, converged, errors
+from ._tasks import column, errors, evaluate, settle
+from .ccd import sweep_buffers
 
 DEFAULTS = {"max_iterations": 1000, "step": 0.5, "sensitivity": 1.0, "nudges": 3}
 
@@ -43,20 +44,13 @@ def solve_vector(S, T, off, Q, A, root, tol, otol, max_iter, step, sensitivity, 
     once by the rotation the force vector (effector → target, and the orientation error) makes
     about its axis, ``Δθ = s (c·f) / (c·c)`` with ``c`` the motion the DOF gives the effector
     and ``s`` the sensitivity; repeat until within tolerance."""
-    J = Q.shape[0]
     n = S.dof_joint.shape[0]
     m = T.n_rows[0]
-    WQ = np.empty((J, 4))
-    WP = np.empty((J, 3))
-    ev = np.empty(m)
-    col = np.empty(m)
+    WQ, WP, ev, col, work = sweep_buffers(Q.shape[0], m)
     evc = np.empty(m)
-    work = np.empty(6)
-    fk_single(S.parents, off, Q, root, WQ, WP)
-    E = errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    E, conv = evaluate(S, T, off, Q, root, WQ, WP, ev, pos_err, ori_err, tol, otol)
     it = 0
     stall = 0
-    conv = converged(T, pos_err, ori_err, tol, otol)
     while not conv and it < max_iter:
         it += 1
         for dd in range(n - 1, -1, -1):
@@ -74,10 +68,7 @@ def solve_vector(S, T, off, Q, A, root, tol, otol, max_iter, step, sensitivity, 
             step_dof(dd, S, WQ, Q, A, root, amount, work)
             fk_single(S.parents, off, Q, root, WQ, WP)
             errors(S, T, WQ, WP, ev, pos_err, ori_err)
-        E2 = errors(S, T, WQ, WP, ev, pos_err, ori_err)
-        conv = converged(T, pos_err, ori_err, tol, otol)
-        stall = stall + 1 if E - E2 < 1e-7 * E + 1e-30 else 0
-        E = E2
+        E, conv, stall = settle(S, T, WQ, WP, ev, pos_err, ori_err, tol, otol, E, stall)
         if stall >= 10:
             break
     return it, conv
