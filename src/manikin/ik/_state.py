@@ -25,6 +25,7 @@ import numpy as np
 from .._kernels.fk import fk_single
 from .._kernels.limits import (
     clamp_angle,
+    clamp_euler,
     euler_from_motion,
     motion_from_euler,
     project_euler_motion,
@@ -194,7 +195,10 @@ class Output(NamedTuple):
     at_limit: np.ndarray  # (J,) 1.0 where a moved joint sits on a limit
 
 
-@nb.njit(cache=True)
+# The kernels that return arrays (views) say ``_nrt=True``: numba compiles a kernel that does not
+# say it with the flag of its first caller, and one first compiled for a ``_nrt=False`` caller
+# (``_attempts.solve_packed``) would return its views without a reference for NRT callers.
+@nb.njit(cache=True, _nrt=True)
 def unpack_problem(pi, pf):  # pragma: no cover - compiled
     """``(code, S, ti, F-buffer, off, fparams, iparams)`` from ``pack_problem``'s buffers."""
     code, n_si, n_ti, n_fi, n_sf = pi[0], pi[1], pi[2], pi[3], pi[4]
@@ -212,7 +216,7 @@ def unpack_problem(pi, pf):  # pragma: no cover - compiled
     return code, unpack_static(sf, si), ti, fi, off, fparams, iparams
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=True)
 def unpack_output(out, J, E):  # pragma: no cover - compiled
     """``Output`` views of a buffer of ``output_size(J, E)`` floats."""
     o = 13 * E
@@ -229,7 +233,7 @@ def unpack_output(out, J, E):  # pragma: no cover - compiled
     return Output(out[0:13 * E], Q, root, pos_err, ori_err, positions, out[o:o + J])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=True)
 def unpack_static(sf, si):  # pragma: no cover - compiled
     """``Static`` as views of the buffers ``pack_static`` wrote."""
     J, E, n, K = si[0], si[1], si[2], si[3]
@@ -278,7 +282,7 @@ def unpack_static(sf, si):  # pragma: no cover - compiled
                   eff_joint, eff_offset, order, scale)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=True)
 def unpack_targets(tf, ti):  # pragma: no cover - compiled
     """``Targets`` as views of ``tf`` (``target_values``) and ``ti`` (``target_layout``)."""
     E = (ti.shape[0] - 1) // 7
@@ -306,22 +310,23 @@ def set_from_coords(j, S, Q, A):  # pragma: no cover - compiled
     Q[j, 3] = r[3]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
+def clamp_coords(j, S, Q, A):  # pragma: no cover - compiled
+    """Clamp the Euler angles ``A[j]`` of mode-1 joint ``j`` into its limits (on the circle)
+    and set ``Q[j]`` from them; True if one sits on a bound."""
+    hit = clamp_euler(A[j], S.lower[j], S.upper[j], S.n_axes[j])
+    set_from_coords(j, S, Q, A)
+    return hit
+
+
+@nb.njit(cache=True, _nrt=False)
 def project_joint(j, S, Q, A, work):  # pragma: no cover - compiled
     """Bring joint ``j`` of the state inside its limits; returns True if it sits on one."""
     rest, modes, has_box = S.rest, S.modes, S.has_box
     axes, n_axes, lower, upper = S.axes, S.n_axes, S.lower, S.upper
     mode = modes[j]
     if mode == 1:
-        n = n_axes[j]
-        hit = False
-        for k in range(n):
-            a = clamp_angle(A[j, k], lower[j, k], upper[j, k])
-            A[j, k] = a
-            if a <= lower[j, k] + _AT or a >= upper[j, k] - _AT:
-                hit = True
-        set_from_coords(j, S, Q, A)
-        return hit
+        return clamp_coords(j, S, Q, A)
     if mode == 2:
         rw, rx, ry, rz = rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3]
         q = Q[j]
@@ -346,7 +351,7 @@ def project_joint(j, S, Q, A, work):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def init_state(S, Q, A, at_limit):  # pragma: no cover - compiled
     """Normalise, read the Euler coordinates of mode-1 joints and project every moved joint."""
-    rest, modes, axes, n_axes, lower, upper = S.rest, S.modes, S.axes, S.n_axes, S.lower, S.upper
+    rest, modes, axes, n_axes = S.rest, S.modes, S.axes, S.n_axes
     work = np.empty(6)
     for j in range(Q.shape[0]):
         nq = math.sqrt(Q[j, 0] ** 2 + Q[j, 1] ** 2 + Q[j, 2] ** 2 + Q[j, 3] ** 2)
@@ -369,32 +374,17 @@ def init_state(S, Q, A, at_limit):  # pragma: no cover - compiled
                     d2 += abs(work[3 + k] - clamp_angle(work[3 + k], lo[k], hi[k]))
                 if d2 < d1 - 1e-12:
                     work[0], work[1], work[2] = work[3], work[4], work[5]
-            # project_joint's Euler branch, written out (the same arithmetic)
-            hit = False
-            mw, mx, my, mz = 1.0, 0.0, 0.0, 0.0
             for k in range(n):
-                a = clamp_angle(work[k], lower[j, k], upper[j, k])
-                A[j, k] = a
-                if a <= lower[j, k] + _AT or a >= upper[j, k] - _AT:
-                    hit = True
-                r = q_axis(axes[j, k, 0], axes[j, k, 1], axes[j, k, 2], a)
-                mw, mx, my, mz = q_mul(mw, mx, my, mz, r[0], r[1], r[2], r[3])
-            r = q_mul(rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3], mw, mx, my, mz)
-            Q[j, 0] = r[0]
-            Q[j, 1] = r[1]
-            Q[j, 2] = r[2]
-            Q[j, 3] = r[3]
-            at_limit[j] = hit
-        elif modes[j] != 0:
+                A[j, k] = work[k]
+        if modes[j] != 0:
             at_limit[j] = project_joint(j, S, Q, A, work)
         else:
             at_limit[j] = False
 
 
-@nb.njit(cache=True)
-def limits_hit(S, Q, A, at_limit, margin):  # pragma: no cover - compiled
-    """Which moved joints are within ``margin`` radians of a limit."""
-    work = np.empty(6)
+@nb.njit(cache=True, _nrt=False)
+def limits_hit(S, Q, A, at_limit, margin, work):  # pragma: no cover - compiled
+    """Which moved joints are within ``margin`` radians of a limit (``work (12,)`` scratch)."""
     lower, upper, n_axes = S.lower, S.upper, S.n_axes
     for j in range(Q.shape[0]):
         at_limit[j] = False
@@ -406,12 +396,14 @@ def limits_hit(S, Q, A, at_limit, margin):  # pragma: no cover - compiled
                     at_limit[j] = True
             continue
         # ball: shrink the limits by the margin; on a limit if that moves the joint
-        Q2 = Q[j:j + 1].copy()
         rest = S.rest
         m = q_mul(rest[j, 0], -rest[j, 1], -rest[j, 2], -rest[j, 3],
-                 Q2[0, 0], Q2[0, 1], Q2[0, 2], Q2[0, 3])
-        lo = lower[j] + margin
-        hi = upper[j] - margin
+                  Q[j, 0], Q[j, 1], Q[j, 2], Q[j, 3])
+        lo = work[6:9]
+        hi = work[9:12]
+        for k in range(3):
+            lo[k] = lower[j, k] + margin
+            hi[k] = upper[j, k] - margin
         hit = False
         if S.has_box[j]:
             p, _ = project_euler_motion(m[0], m[1], m[2], m[3], S.axes[j], n_axes[j], lo, hi, work)
@@ -432,7 +424,7 @@ def hi_lo_near(a, lo, hi, margin):  # pragma: no cover - compiled
     return abs(wrap_angle(a - lo)) <= margin or abs(wrap_angle(a - hi)) <= margin
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def check_pose(Q, root, off):  # pragma: no cover - compiled
     """0 if the pose is usable; -1 non-finite values; -2 a zero quaternion."""
     for j in range(Q.shape[0]):
@@ -453,7 +445,7 @@ def check_pose(Q, root, off):  # pragma: no cover - compiled
     return 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def random_joint(j, S, Q, A, work):  # pragma: no cover - compiled
     """A random rotation of moved joint ``j`` inside its limits (numba's seeded generator)."""
     modes, n_axes, lower, upper = S.modes, S.n_axes, S.lower, S.upper
@@ -510,35 +502,6 @@ def dof_axis(d, S, WQ, A):  # pragma: no cover - compiled
     return q_rotate(fw, fx, fy, fz, axes[j, k, 0], axes[j, k, 1], axes[j, k, 2])
 
 
-@nb.njit(cache=True)
-def dof_axes(S, WQ, A, W):  # pragma: no cover - compiled
-    """World axes ``W (n, 3)`` of every DOF (one running frame per joint: few sines)."""
-    parents, rest, axes, n_axes = S.parents, S.rest, S.axes, S.n_axes
-    dof_joint, dof_type, dof_k = S.dof_joint, S.dof_type, S.dof_k
-    fw, fx, fy, fz = 1.0, 0.0, 0.0, 0.0
-    for d in range(dof_joint.shape[0]):
-        t = dof_type[d]
-        k = dof_k[d]
-        if t != 0:
-            W[d, 0] = 1.0 if k == 0 else 0.0
-            W[d, 1] = 1.0 if k == 1 else 0.0
-            W[d, 2] = 1.0 if k == 2 else 0.0
-            continue
-        j = dof_joint[d]
-        if k == 0:
-            p = parents[j]
-            if p >= 0:
-                fw, fx, fy, fz = q_mul(WQ[p, 0], WQ[p, 1], WQ[p, 2], WQ[p, 3],
-                                      rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3])
-            else:
-                fw, fx, fy, fz = rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3]
-        v = q_rotate(fw, fx, fy, fz, axes[j, k, 0], axes[j, k, 1], axes[j, k, 2])
-        W[d, 0], W[d, 1], W[d, 2] = v[0], v[1], v[2]
-        if k + 1 < n_axes[j]:
-            r = q_axis(axes[j, k, 0], axes[j, k, 1], axes[j, k, 2], A[j, k])
-            fw, fx, fy, fz = q_mul(fw, fx, fy, fz, r[0], r[1], r[2], r[3])
-
-
 @nb.njit(cache=True, inline="always")
 def rotate_ball(j, wx, wy, wz, S, WQ, Q):  # pragma: no cover - compiled
     """Turn joint ``j`` by the world rotation vector ``w`` (its parent held): Q ← exp(Wp⁻¹ w) Q."""
@@ -555,7 +518,7 @@ def rotate_ball(j, wx, wy, wz, S, WQ, Q):  # pragma: no cover - compiled
     Q[j, 3] = r[3]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def apply_step(S, WQ, Q, A, root, delta, omega, work):  # pragma: no cover - compiled
     """State += delta (all DOFs at once, linearised at ``WQ``), then project moved joints."""
     modes = S.modes
@@ -575,27 +538,10 @@ def apply_step(S, WQ, Q, A, root, delta, omega, work):  # pragma: no cover - com
             omega[j, k] += delta[d]
         else:
             root[k] += scale * delta[d]
-    rest, axes, n_axes, lower, upper = S.rest, S.axes, S.n_axes, S.lower, S.upper
     for j in range(J):
         mode = modes[j]
         if mode == 1:
-            # project_joint's Euler branch, written out (the same arithmetic): one call per
-            # joint less, and no per-call unpacking of S (this is the hot loop of every solver)
-            mw, mx, my, mz = 1.0, 0.0, 0.0, 0.0
-            for k in range(n_axes[j]):
-                a = A[j, k]
-                lo = lower[j, k]
-                hi = upper[j, k]
-                if not lo <= a <= hi:
-                    a = clamp_angle(a, lo, hi)
-                    A[j, k] = a
-                r = q_axis(axes[j, k, 0], axes[j, k, 1], axes[j, k, 2], a)
-                mw, mx, my, mz = q_mul(mw, mx, my, mz, r[0], r[1], r[2], r[3])
-            r = q_mul(rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3], mw, mx, my, mz)
-            Q[j, 0] = r[0]
-            Q[j, 1] = r[1]
-            Q[j, 2] = r[2]
-            Q[j, 3] = r[3]
+            clamp_coords(j, S, Q, A)
         elif mode == 2:
             rotate_ball(j, omega[j, 0], omega[j, 1], omega[j, 2], S, WQ, Q)
             project_joint(j, S, Q, A, work)

@@ -4,13 +4,14 @@ solver asks of the current pose."""
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
 from .._kernels.fk import fk_single
-from .._kernels.quat import q_log, q_mul, q_rotate
-from ._state import dof_axes, dof_axis, limits_hit
+from .._kernels.quat import q_axis, q_log, q_mul, q_rotate
+from ._state import apply_step, dof_axis, limits_hit
 
 
 @nb.njit(cache=True, inline="always")
@@ -30,7 +31,7 @@ def ori_error(e, S, T, WQ):  # pragma: no cover - compiled
     return q_log(r[0], r[1], r[2], r[3])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def pole_goal(e, m, b, tpos, pole_pos, has_pos, eff_joint, WP):  # pragma: no cover - compiled
     """Where the pole joint ``m`` (above it: ``b``) of effector ``e`` should be: same distance
     from the base-target axis, turned into the half-plane of the pole. (Explicit arrays, not the
@@ -59,7 +60,7 @@ def pole_goal(e, m, b, tpos, pole_pos, has_pos, eff_joint, WP):  # pragma: no co
             WP[b, 2] + c * uz + r * dz / nd)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def errors(S, T, WQ, WP, ev, pos_err, ori_err):  # pragma: no cover - compiled
     """Fill the scaled error vector ``ev``; per-effector errors; returns ``0.5 |ev|²``."""
     inv = 1.0 / S.scale[0]
@@ -128,7 +129,7 @@ def score(T, pos_err, ori_err, tol, otol):  # pragma: no cover - compiled
     return s
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def column(d, S, T, WQ, WP, A, col):  # pragma: no cover - compiled
     """Jacobian column of DOF ``d`` (scaled rows) into ``col``."""
     inv = 1.0 / S.scale[0]
@@ -181,29 +182,43 @@ def column(d, S, T, WQ, WP, A, col):  # pragma: no cover - compiled
             col[r + 2] = s * (w[0] * ly - w[1] * lx)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def jacobian(S, T, WQ, WP, A, Jm):  # pragma: no cover - compiled
-    """The scaled Jacobian ``Jm (rows, n)`` of every task at the current state."""
+    """The scaled Jacobian ``Jm (rows, n)`` of every task at the current state. The DOF axes
+    come from one running frame per joint (few sines), the effector positions from
+    ``effector_pose``."""
     n = Jm.shape[1]
     E = S.eff_joint.shape[0]
-    W = np.empty((n, 3))
-    dof_axes(S, WQ, A, W)
-    P = np.empty((E, 3))
-    for e in range(E):
-        p = effector_pose(e, S, WQ, WP)
-        P[e, 0], P[e, 1], P[e, 2] = p[0], p[1], p[2]
     inv = 1.0 / S.scale[0]
     anc = S.anc
+    parents, rest, axes, n_axes = S.parents, S.rest, S.axes, S.n_axes
     eff_joint = S.eff_joint
-    dof_joint, dof_type = S.dof_joint, S.dof_type
+    dof_joint, dof_type, dof_k = S.dof_joint, S.dof_type, S.dof_k
     has_pos, has_ori, wpos, wori = T.has_pos, T.has_ori, T.wpos, T.wori
     row_pos, row_ori = T.row_pos, T.row_ori
     pole_joint, row_pole, pole_w = T.pole_joint, T.row_pole, T.pole_w
     Jm[:, :] = 0.0
+    fw, fx, fy, fz = 1.0, 0.0, 0.0, 0.0
     for d in range(n):
         j = dof_joint[d]
         t = dof_type[d]
-        wx, wy, wz = W[d, 0], W[d, 1], W[d, 2]
+        k = dof_k[d]
+        if t != 0:
+            wx = 1.0 if k == 0 else 0.0
+            wy = 1.0 if k == 1 else 0.0
+            wz = 1.0 if k == 2 else 0.0
+        else:
+            if k == 0:
+                pj = parents[j]
+                if pj >= 0:
+                    fw, fx, fy, fz = q_mul(WQ[pj, 0], WQ[pj, 1], WQ[pj, 2], WQ[pj, 3],
+                                           rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3])
+                else:
+                    fw, fx, fy, fz = rest[j, 0], rest[j, 1], rest[j, 2], rest[j, 3]
+            wx, wy, wz = q_rotate(fw, fx, fy, fz, axes[j, k, 0], axes[j, k, 1], axes[j, k, 2])
+            if k + 1 < n_axes[j]:
+                q = q_axis(axes[j, k, 0], axes[j, k, 1], axes[j, k, 2], A[j, k])
+                fw, fx, fy, fz = q_mul(fw, fx, fy, fz, q[0], q[1], q[2], q[3])
         for e in range(E):
             if not anc[j, eff_joint[e]]:
                 continue
@@ -215,7 +230,8 @@ def jacobian(S, T, WQ, WP, A, Jm):  # pragma: no cover - compiled
                     Jm[r + 1, d] = s * wy
                     Jm[r + 2, d] = s * wz
                 else:
-                    lx, ly, lz = P[e, 0] - WP[j, 0], P[e, 1] - WP[j, 1], P[e, 2] - WP[j, 2]
+                    p = effector_pose(e, S, WQ, WP)
+                    lx, ly, lz = p[0] - WP[j, 0], p[1] - WP[j, 1], p[2] - WP[j, 2]
                     s = wpos[e] * inv
                     Jm[r, d] = s * (wy * lz - wz * ly)
                     Jm[r + 1, d] = s * (wz * lx - wx * lz)
@@ -247,11 +263,21 @@ def finish(S, T, off, Q, A, root, margin, pos_err, ori_err, positions, at_limit)
     # pragma: no cover - compiled
     """Final errors (NaN where no such target), effector positions, joints on a limit."""
     J = Q.shape[0]
-    WQ = np.empty((J, 4))
-    WP = np.empty((J, 3))
+    m = T.n_rows[0]
+    buf = np.empty(7 * J + m + 12)
+    WQ = buf[0:4 * J].reshape((J, 4))
+    WP = buf[4 * J:7 * J].reshape((J, 3))
+    ev = buf[7 * J:7 * J + m]
     fk_single(S.parents, off, Q, root, WQ, WP)
-    ev = np.empty(T.n_rows[0])
     errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    report(S, T, WQ, WP, Q, A, margin, pos_err, ori_err, positions, at_limit, buf[7 * J + m:])
+
+
+@nb.njit(cache=True, _nrt=False)
+def report(S, T, WQ, WP, Q, A, margin, pos_err, ori_err, positions, at_limit, work):
+    # pragma: no cover - compiled
+    """``finish`` after the FK and ``errors`` of the final pose (``WQ``, ``WP``): NaN errors
+    where no such target, effector positions, joints on a limit (``work (12,)`` scratch)."""
     for e in range(pos_err.shape[0]):
         p = effector_pose(e, S, WQ, WP)
         positions[e, 0], positions[e, 1], positions[e, 2] = p[0], p[1], p[2]
@@ -259,4 +285,117 @@ def finish(S, T, off, Q, A, root, margin, pos_err, ori_err, positions, at_limit)
             pos_err[e] = np.nan
         if not T.has_ori[e]:
             ori_err[e] = np.nan
-    limits_hit(S, Q, A, at_limit, margin)
+    limits_hit(S, Q, A, at_limit, margin, work)
+
+
+# ---- the loop of every solver -----------------------------------------------------------------
+
+@nb.njit(cache=True, _nrt=False)
+def evaluate(S, T, off, Q, root, WQ, WP, ev, pos_err, ori_err, tol, otol):
+    # pragma: no cover - compiled
+    """FK of the state into ``WQ, WP`` and its errors: returns ``(0.5 |ev|², converged)``."""
+    fk_single(S.parents, off, Q, root, WQ, WP)
+    E = errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    return E, converged(T, pos_err, ori_err, tol, otol)
+
+
+@nb.njit(cache=True, inline="always")
+def stalled(E, E2, stall):  # pragma: no cover - compiled
+    """The count of iterations in a row that lowered the error ``E`` to ``E2`` by less than
+    1e-7 of it (the solvers stop after a few)."""
+    return stall + 1 if E - E2 < 1e-7 * E + 1e-30 else 0
+
+
+@nb.njit(cache=True, _nrt=False)
+def settle(S, T, WQ, WP, ev, pos_err, ori_err, tol, otol, E, stall):
+    # pragma: no cover - compiled
+    """After a sweep of the CCD family (FK in ``WQ, WP``): ``(error, converged, stall)``."""
+    E2 = errors(S, T, WQ, WP, ev, pos_err, ori_err)
+    return E2, converged(T, pos_err, ori_err, tol, otol), stalled(E, E2, stall)
+
+
+class Trial(NamedTuple):
+    """Work arrays of the solvers that try a step before taking it (dls, Jacobian transpose):
+    the current pose's FK and error vector, the trial state with its FK and errors, the step
+    and ``apply_step``'s scratch."""
+
+    WQ: np.ndarray  # (J, 4) world rotations of the state
+    WP: np.ndarray  # (J, 3)
+    ev: np.ndarray  # (m,) its error vector
+    Q2: np.ndarray  # (J, 4) the trial
+    A2: np.ndarray  # (J, 3)
+    root2: np.ndarray  # (3,)
+    WQ2: np.ndarray  # (J, 4)
+    WP2: np.ndarray  # (J, 3)
+    ev2: np.ndarray  # (m,)
+    pe2: np.ndarray  # (E,)
+    oe2: np.ndarray  # (E,)
+    delta: np.ndarray  # (n,) the step
+    omega: np.ndarray  # (J, 3) scratch
+    work: np.ndarray  # (6,) scratch
+
+
+@nb.njit(cache=True, _nrt=True)  # returns views: see _state.unpack_problem
+def trial_buffers(J, m, E, n):  # pragma: no cover - compiled
+    """A ``Trial`` in one allocation."""
+    buf = np.empty(24 * J + 3 + 2 * m + 2 * E + n + 6)
+    WQ = buf[0:4 * J].reshape((J, 4))
+    WP = buf[4 * J:7 * J].reshape((J, 3))
+    Q2 = buf[7 * J:11 * J].reshape((J, 4))
+    A2 = buf[11 * J:14 * J].reshape((J, 3))
+    WQ2 = buf[14 * J:18 * J].reshape((J, 4))
+    WP2 = buf[18 * J:21 * J].reshape((J, 3))
+    omega = buf[21 * J:24 * J].reshape((J, 3))
+    o = 24 * J
+    root2 = buf[o:o + 3]
+    ev = buf[o + 3:o + 3 + m]
+    ev2 = buf[o + 3 + m:o + 3 + 2 * m]
+    o += 3 + 2 * m
+    pe2 = buf[o:o + E]
+    oe2 = buf[o + E:o + 2 * E]
+    o += 2 * E
+    return Trial(WQ, WP, ev, Q2, A2, root2, WQ2, WP2, ev2, pe2, oe2, buf[o:o + n],
+                 omega, buf[o + n:o + n + 6])
+
+
+@nb.njit(cache=True, _nrt=False)
+def try_step(S, T, off, Q, A, root, step, W):  # pragma: no cover - compiled
+    """Scale the step ``W.delta`` so that no DOF moves more than ``step``, apply it to a copy
+    of the state (linearised at ``W.WQ``): the trial; returns its error (``errors``)."""
+    delta = W.delta
+    big = 0.0
+    for d in range(delta.shape[0]):
+        big = max(big, abs(delta[d]))
+    if big > step:
+        for d in range(delta.shape[0]):
+            delta[d] *= step / big
+    Q2, A2, root2 = W.Q2, W.A2, W.root2
+    for j in range(Q.shape[0]):
+        for c in range(4):
+            Q2[j, c] = Q[j, c]
+        for c in range(3):
+            A2[j, c] = A[j, c]
+    for c in range(3):
+        root2[c] = root[c]
+    apply_step(S, W.WQ, Q2, A2, root2, delta, W.omega, W.work)
+    fk_single(S.parents, off, Q2, root2, W.WQ2, W.WP2)
+    return errors(S, T, W.WQ2, W.WP2, W.ev2, W.pe2, W.oe2)
+
+
+@nb.njit(cache=True, _nrt=False)
+def take_step(Q, A, root, pos_err, ori_err, W):  # pragma: no cover - compiled
+    """The trial of ``try_step`` becomes the state (with its FK and errors)."""
+    for j in range(Q.shape[0]):
+        for c in range(4):
+            Q[j, c] = W.Q2[j, c]
+            W.WQ[j, c] = W.WQ2[j, c]
+        for c in range(3):
+            A[j, c] = W.A2[j, c]
+            W.WP[j, c] = W.WP2[j, c]
+    for c in range(3):
+        root[c] = W.root2[c]
+    for r in range(W.ev.shape[0]):
+        W.ev[r] = W.ev2[r]
+    for e in range(pos_err.shape[0]):
+        pos_err[e] = W.pe2[e]
+        ori_err[e] = W.oe2[e]
