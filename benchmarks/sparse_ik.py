@@ -11,8 +11,8 @@ Run: ``make bench`` (``benchmarks/run_all.py``) or ``python benchmarks/sparse_ik
   pelvis, head, both wrists and both ankles; "3 points": head and both wrists (position and
   orientation, as a VR headset and controllers give), the pelvis free.
 - Each frame solved by ``solve_ik(..., move_root=True)`` with ``method="natural"`` (posture
-  toward the prior, ``max_iterations=15``) and with ``method="dls"`` (the previous default,
-  same targets, defaults);
+  toward the prior, ``max_iterations`` 6 with 6 points, 15 with 3: ``ITERATIONS``) and with
+  ``method="dls"`` (the previous default, same targets, defaults);
   cold: every frame from the rest pose; warm: from the previous frame's answer.
 - Measured over the joints ``fit_motion`` maps (the capture's body joints): MPJPE (cm), mean
   joint angle error of their local rotations (degrees), jitter (mean norm of the third
@@ -45,10 +45,20 @@ from manikin.motion import Motion  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 TEST = ("tests/data/bvh/cmu_12_01_walk.bvh", "tests/data/bvh/cmu_131_02_maxfriendly.bvh")
 STEP = 10
-# natural: 15 iterations per frame (the default 40 mostly runs out while the posture settles;
-# 15 measured as accurate, ~2.5x less CPU: docs/ik.md, "Time")
-METHODS = {"natural": {"method": "natural", "posture": "prior", "max_iterations": 15},
-           "dls": {"method": "dls"}}
+# natural's iterations per frame (the default 40 mostly runs out while the posture settles):
+# 3 points 15 (as accurate as 40, ~2.5x less CPU); 6 points 6: with the pelvis placed on its
+# target and the legs solved in closed form, only the trunk and arms iterate (docs/ik.md,
+# "Time": 0.95 / 0.79 cm cold / warm with 15, 1.22 / 0.81 with 6)
+METHODS = {"natural": {"method": "natural", "posture": "prior"}, "dls": {"method": "dls"}}
+ITERATIONS = {"6 points": 6, "3 points": 15}
+
+
+def options(label: str, protocol: str) -> dict:
+    """``solve_ik`` options of a method on a protocol."""
+    opts = dict(METHODS[label])
+    if label == "natural":
+        opts["max_iterations"] = ITERATIONS[protocol]
+    return opts
 TARGETS = {"6 points": (0.02, 1e-3), "3 points": (0.07, 2e-3)}  # MPJPE m, s per frame
 
 
@@ -68,7 +78,7 @@ def ground_truth(path, step: int = STEP, frames: int | None = None):
 
 def evaluate(truths, protocol: str, label: str, warm: bool) -> dict:
     """Errors and times of one method on one protocol over all ``truths``."""
-    opts = METHODS[label]
+    opts = options(label, protocol)
     rows = {"mpjpe": [], "angle": [], "jitter": [], "jitter_truth": [], "seconds": [],
             "converged": []}
     for sk, R, P, dt, joints in truths:
@@ -97,9 +107,9 @@ def main(write: bool = False, quick: bool = False) -> str:
     n = sum(len(t[1]) for t in truths)
     # compile / warm the caches once (not timed)
     sk, R, P, _, _ = truths[0]
-    for opts in METHODS.values():
+    for label in METHODS:
         for prot in PROTOCOLS:
-            reconstruct(sk, R[:2], P[:2], prot, **opts)
+            reconstruct(sk, R[:2], P[:2], prot, **options(label, prot))
     rows = []
     results = {}
     for prot in PROTOCOLS:
@@ -130,7 +140,9 @@ def main(write: bool = False, quick: bool = False) -> str:
         "frame (the Python call included; `time.thread_time`), median / mean; converged =",
         "every point within 1e-4 m / 1e-4 rad. Targets (issue 9): 6",
         "points ≤ 2 cm and ≤ 1 ms, 3 points ≤ 7 cm and ≤ 2 ms, jitter ≤ 1.5× the truth's",
-        "(✔/✘ for natural). natural: `posture=\"prior\"`, `max_iterations=15`; dls: defaults.",
+        "(✔/✘ for natural). natural: `posture=\"prior\"`, `max_iterations` "
+        f"{ITERATIONS['6 points']} (6 points) / {ITERATIONS['3 points']} (3 points); "
+        "dls: defaults.",
         "",
         table(["protocol", "method", "start", "MPJPE (cm)", "angle error (°)", "jitter (m/s³)",
                "CPU time (ms)", "converged", "target"], rows),

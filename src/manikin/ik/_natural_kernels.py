@@ -48,7 +48,7 @@ _POSTURE_ERROR = 5e-5  # E₀: the posture step is scaled by E₀ / (E₀ + E), 
 @nb.njit(cache=True)
 def posture_cost(S, A, WQ, ref, stiff, upright):  # pragma: no cover - compiled
     """``0.5 Σ k_d (a_d − ref_d)²`` over the DOFs with a reference, plus the root's tilt."""
-    dof_joint, dof_type, dof_k = S[12], S[13], S[14]
+    dof_joint, dof_type, dof_k = S.dof_joint, S.dof_type, S.dof_k
     c = 0.0
     for d in range(dof_joint.shape[0]):
         if dof_type[d] == 0 and not math.isnan(ref[d]):
@@ -81,7 +81,7 @@ def tilt(WQ):  # pragma: no cover - compiled
 def posture_step(S, A, WQ, ref, gain, upright, active, z):  # pragma: no cover - compiled
     """``z``: each DOF's move toward its reference (a share ``gain`` of the way) and the root's
     turn toward upright (share ``upright``)."""
-    dof_joint, dof_type, dof_k = S[12], S[13], S[14]
+    dof_joint, dof_type, dof_k = S.dof_joint, S.dof_type, S.dof_k
     t = tilt(WQ) if upright > 0.0 else (0.0, 0.0, 0.0)
     for d in range(dof_joint.shape[0]):
         z[d] = 0.0
@@ -96,44 +96,124 @@ def posture_step(S, A, WQ, ref, gain, upright, active, z):  # pragma: no cover -
 
 
 @nb.njit(cache=True)
-def weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r, rows):  # pragma: no cover
+def task_span(S, T, first, last):  # pragma: no cover - compiled
+    """The first and last row of the task Jacobian (``_tasks.jacobian``) each DOF can move:
+    the rows of the effectors below its joint (their positions, their orientations unless the
+    DOF translates) and of the poles below it; ``first[d] = -1`` where it moves none."""
+    anc, eff_joint = S.anc, S.eff_joint
+    for d in range(S.dof_joint.shape[0]):
+        j = S.dof_joint[d]
+        lo = 1 << 30
+        hi = -1
+        for e in range(eff_joint.shape[0]):
+            if anc[j, eff_joint[e]]:
+                if T.has_pos[e]:
+                    lo = min(lo, T.row_pos[e])
+                    hi = max(hi, T.row_pos[e] + 2)
+                if T.has_ori[e] and S.dof_type[d] != 2:
+                    lo = min(lo, T.row_ori[e])
+                    hi = max(hi, T.row_ori[e] + 2)
+            m = T.pole_joint[e]
+            if m >= 0 and anc[j, m]:
+                lo = min(lo, T.row_pole[e])
+                hi = max(hi, T.row_pole[e] + 2)
+        first[d] = lo if hi >= 0 else -1
+        last[d] = hi
+
+
+@nb.njit(cache=True)
+def weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r, JT, first, last, links):
+    # pragma: no cover - compiled
     """``delta = z + W Jᵀ (J W Jᵀ + λ² I)⁻¹ (e − J z)`` over the active DOFs. ``J W Jᵀ`` is
-    summed DOF by DOF over the rows each DOF moves (``rows (m,)``: scratch), so the zero
-    blocks of a tree's Jacobian (a leg's DOF and an arm's task) cost nothing."""
+    summed DOF by DOF over the rows each DOF moves (``first``, ``last``: ``task_span``; ``JT
+    (n, m)``: scratch, the Jacobian's transpose), so the zero blocks of a tree's Jacobian (a
+    leg's DOF and an arm's task) cost nothing; and where no active DOF moves rows on both
+    sides of a row boundary (``links (m + 1,)``: scratch), the system splits there and each
+    block is solved on its own (a placed pelvis leaves the legs, and the trunk with the arms
+    and head, as separate systems)."""
     m, n = Jm.shape
     for a in range(m):
         r[a] = ev[a]
+        links[a] = 0
         for b in range(a + 1):
             M[a, b] = 0.0
+        for d in range(n):
+            JT[d, a] = Jm[a, d]
+    links[m] = 0
     for d in range(n):
-        if not active[d]:
+        lo, hi = first[d], last[d]
+        if not active[d] or lo < 0:
             continue
+        links[lo + 1] += 1  # the rows from its first to its last are coupled
+        links[hi + 1] -= 1
+        col = JT[d]
         zd = z[d]
-        k = 0
-        for a in range(m):
-            v = Jm[a, d]
-            if v != 0.0:
-                rows[k] = a
-                k += 1
-                r[a] -= v * zd
         w = winv[d]
-        for i in range(k):
-            a = rows[i]
-            va = w * Jm[a, d]
-            for q in range(i + 1):
-                b = rows[q]
-                M[a, b] += va * Jm[b, d]
+        for a in range(lo, hi + 1):
+            va = w * col[a]
+            r[a] -= col[a] * zd
+            Ma = M[a]
+            for b in range(lo, a + 1):
+                Ma[b] += va * col[b]
+    start = 0
+    coupled = 0
     for a in range(m):
         M[a, a] += lam2
-    cholesky_solve(M, r, m, y)  # y = M⁻¹ r (M's lower triangle overwritten)
+        coupled += links[a + 1]
+        if coupled == 0:  # no DOF moves both row a and row a + 1: a block ends at a
+            cholesky_solve(M[start:a + 1, start:a + 1], r[start:a + 1], a + 1 - start,
+                           y[start:a + 1])  # y = M⁻¹ r (M's lower triangle overwritten)
+            start = a + 1
     for d in range(n):
+        lo, hi = first[d], last[d]
         if not active[d]:
             delta[d] = 0.0
             continue
         s = 0.0
-        for a in range(m):
-            s += Jm[a, d] * y[a]
+        col = JT[d]
+        for a in range(lo, hi + 1):
+            s += col[a] * y[a]
         delta[d] = z[d] + winv[d] * s
+
+
+@nb.njit(cache=True, inline="always")
+def drop_locked(S, A, active, delta):  # pragma: no cover - compiled
+    """Deactivate each active DOF that ``delta`` pushes past a bound it sits on (``locked``);
+    True if any was (the step is then recomputed without them). Shared loop of the damped
+    least-squares solvers (``dls.solve_dls`` has the same one inline)."""
+    again = False
+    for d in range(delta.shape[0]):
+        if active[d] and locked(d, S, A, delta[d]):
+            active[d] = False
+            again = True
+    return again
+
+
+@nb.njit(cache=True, inline="always")
+def cap_step(delta, step):  # pragma: no cover - compiled
+    """Scale ``delta`` so that no DOF moves more than ``step``; returns its largest move."""
+    big = 0.0
+    for d in range(delta.shape[0]):
+        big = max(big, abs(delta[d]))
+    if big > step:
+        for d in range(delta.shape[0]):
+            delta[d] *= step / big
+        big = step
+    return big
+
+
+@nb.njit(cache=True, inline="always")
+def take(state, trial):  # pragma: no cover - compiled
+    """Accept a trial step: ``state`` and ``trial`` are ``(Q, A, root, WQ, WP, errors, position
+    errors, orientation errors)``; the trial's values are copied into the state's arrays."""
+    state[0][:] = trial[0]
+    state[1][:] = trial[1]
+    state[2][:] = trial[2]
+    state[3][:] = trial[3]
+    state[4][:] = trial[4]
+    state[5][:] = trial[5]
+    state[6][:] = trial[6]
+    state[7][:] = trial[7]
 
 
 @nb.njit(cache=True)
@@ -145,8 +225,8 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
     ``upright``: the same for the root's tilt (0: none). Runs until the tasks are within
     tolerance and the posture has settled, or ``max_iter``. Returns ``(iterations, converged)``."""
     J = Q.shape[0]
-    n = S[12].shape[0]
-    m = T[13][0]
+    n = S.dof_joint.shape[0]
+    m = T.n_rows[0]
     E_ = pos_err.shape[0]
     WQ = np.empty((J, 4))
     WP = np.empty((J, 3))
@@ -164,7 +244,11 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
     M = np.empty((m, m))
     y = np.empty(m)
     r = np.empty(m)
-    rows = np.empty(m, np.int64)
+    JT = np.empty((n, m))
+    first = np.empty(n, np.int64)
+    last = np.empty(n, np.int64)
+    task_span(S, T, first, last)
+    links = np.empty(m + 1, np.int64)
     z = np.empty(n)
     delta = np.empty(n)
     work = np.empty(6)
@@ -172,7 +256,7 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
     stiff = np.empty(n)
     for d in range(n):
         stiff[d] = 1.0 / winv[d] if winv[d] > 0.0 else 0.0
-    fk(S[0], off, Q, root, WQ, WP)
+    fk(S.parents, off, Q, root, WQ, WP)
     E = errors(S, T, WQ, WP, ev, pos_err, ori_err)
     P = posture_cost(S, A, WQ, ref, stiff, upright)
     mu = 1e-3
@@ -184,7 +268,7 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
     pscale = 1.0  # halved when a step fails, so that a posture step cannot block the tasks
     # a posture step may raise the task error by a hair: a hundredth of the tolerance in one
     # row (from a pose that meets its targets exactly, no step could lower the error)
-    slack = 0.5 * (0.01 * tol / S[19][0]) ** 2 + 1e-14
+    slack = 0.5 * (0.01 * tol / S.scale[0]) ** 2 + 1e-14
     while it < max_iter:
         it += 1
         jacobian(S, T, WQ, WP, A, Jm)
@@ -194,39 +278,22 @@ def solve_natural(S, T, off, Q, A, root, tol, otol, max_iter, step, winv, ref, g
         share = pscale * _POSTURE_ERROR / (_POSTURE_ERROR + E)
         for _ in range(3):
             posture_step(S, A, WQ, ref, gain * share, upright * share, active, z)
-            weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r, rows)
-            again = False
-            for d in range(n):
-                if active[d] and locked(d, S, A, delta[d]):
-                    active[d] = False
-                    again = True
-            if not again:
+            weighted_step(Jm, ev, z, winv, lam2, active, delta, M, y, r, JT, first, last, links)
+            if not drop_locked(S, A, active, delta):
                 break
-        big = 0.0
-        for d in range(n):
-            big = max(big, abs(delta[d]))
-        if big > step:
-            for d in range(n):
-                delta[d] *= step / big
-            big = step
+        big = cap_step(delta, step)
         Q2[:] = Q
         A2[:] = A
         root2[:] = root
         apply_step(S, WQ, Q2, A2, root2, delta, omega, work)
-        fk(S[0], off, Q2, root2, WQ2, WP2)
+        fk(S.parents, off, Q2, root2, WQ2, WP2)
         E2 = errors(S, T, WQ2, WP2, ev2, pe2, oe2)
         P2 = posture_cost(S, A2, WQ2, ref, stiff, upright)
         # the tasks first: accept a step that lowers their error, or one that lowers the posture
         # cost without raising the task error by more than a hair
         if E2 < E or (P2 < P and E2 <= E * (1.0 + 1e-3) + slack):
-            Q[:] = Q2
-            A[:] = A2
-            root[:] = root2
-            WQ, WQ2 = WQ2, WQ
-            WP, WP2 = WP2, WP
-            ev, ev2 = ev2, ev
-            pos_err[:] = pe2
-            ori_err[:] = oe2
+            take((Q, A, root, WQ, WP, ev, pos_err, ori_err), (Q2, A2, root2, WQ2, WP2, ev2, pe2,
+                                                              oe2))
             # out of reach, creeping along a flat valley: stop when the tasks stall
             stall = stall + 1 if (E - E2 < 1e-5 * E and E > _POSTURE_ERROR) else 0
             E = E2
@@ -277,36 +344,37 @@ def natural_all(sf, si, tf, ti, off, Q, A, root, fparams, iparams, winv, prior, 
     WQ = np.empty((J, 4))
     WP = np.empty((J, 3))
     if pins.shape[0]:
-        fk(S[0], off, Q, root, WQ, WP)
+        fk(S.parents, off, Q, root, WQ, WP)
         for i in range(pins.shape[0]):
             e, j = pins[i, 0], pins[i, 1]
             for c in range(3):
-                T[0][e, c] = WP[j, c]
+                T.tpos[e, c] = WP[j, c]
             for c in range(4):
-                T[1][e, c] = WQ[j, c]
+                T.tori[e, c] = WQ[j, c]
     if iparams[1]:
         place_root(S, T, off, Q, root, iparams, fparams[7], WQ, WP)
     L = limbs.shape[0]
     limb_targets = np.empty((L, 3))
     limb_poles = np.empty((L, 3))
     limb_use = np.empty(L)
+    limb_turns = np.empty((L, 4))
     if L:
-        fk(S[0], off, Q, root, WQ, WP)
+        fk(S.parents, off, Q, root, WQ, WP)
         limb_goals(T, Q, WQ, WP, limbs, limb_info, limb_dir, limb_targets, limb_poles,
-                   limb_use)
+                   limb_use, limb_turns)
     init_state(S, Q, A, at_limit)
-    n = S[12].shape[0]
+    n = S.dof_joint.shape[0]
     ref = np.full(n, np.nan)
     w = fparams[6]
     for d in range(n):
-        if S[13][d] == 0:
-            a = A[S[12][d], S[14][d]]
+        if S.dof_type[d] == 0:
+            a = A[S.dof_joint[d], S.dof_k[d]]
             if math.isinf(prior[d]):
                 continue  # no posture term on this DOF
             ref[d] = a if math.isnan(prior[d]) else a + w * (prior[d] - a)
     if L:
-        limbs_first(S, off, Q, A, root, limbs, limb_targets, limb_poles, limb_use, WQ, WP,
-                    np.empty(6))
+        limbs_first(S, off, Q, A, root, limbs, limb_targets, limb_poles, limb_use, limb_turns,
+                    WQ, WP, np.empty(6))
     it, conv = solve_natural(S, T, off, Q, A, root, fparams[0], fparams[1], iparams[0],
                              fparams[2], winv, ref, fparams[3], fparams[4], pos_err, ori_err)
     finish(S, T, off, Q, A, root, fparams[5], pos_err, ori_err, positions, at_limit)
@@ -328,28 +396,28 @@ def place_root(S, T, off, Q, root, iparams, threshold, WQ, WP):  # pragma: no co
     (when more than ``threshold`` radians off) and moved under it (when more than 0.1 away)."""
     rt, ht, h, move = iparams[2], iparams[3], iparams[4], iparams[5]
     if rt >= 0:
-        if T[3][rt]:
+        if T.has_ori[rt]:
             for c in range(4):
-                Q[0, c] = T[1][rt, c]
-        if T[2][rt] and move:
+                Q[0, c] = T.tori[rt, c]
+        if T.has_pos[rt] and move:
             for c in range(3):
-                root[c] = T[0][rt, c]
+                root[c] = T.tpos[rt, c]
         return
-    if ht < 0 or not T[2][ht]:
+    if ht < 0 or not T.has_pos[ht]:
         return
-    fk(S[0], off, Q, root, WQ, WP)
-    if T[3][ht]:
-        t = T[1][ht]
+    fk(S.parents, off, Q, root, WQ, WP)
+    if T.has_ori[ht]:
+        t = T.tori[ht]
         turn = heading(t[0], t[1], t[2], t[3]) - heading(WQ[h, 0], WQ[h, 1], WQ[h, 2], WQ[h, 3])
         turn = (turn + math.pi) % (2.0 * math.pi) - math.pi
         if abs(turn) > threshold:
             r = qaxis(0.0, 1.0, 0.0, turn)
             q = qmul(r[0], r[1], r[2], r[3], Q[0, 0], Q[0, 1], Q[0, 2], Q[0, 3])
             Q[0, 0], Q[0, 1], Q[0, 2], Q[0, 3] = q[0], q[1], q[2], q[3]
-            fk(S[0], off, Q, root, WQ, WP)
-    gx = T[0][ht, 0] - WP[h, 0]
-    gy = T[0][ht, 1] - WP[h, 1]
-    gz = T[0][ht, 2] - WP[h, 2]
+            fk(S.parents, off, Q, root, WQ, WP)
+    gx = T.tpos[ht, 0] - WP[h, 0]
+    gy = T.tpos[ht, 1] - WP[h, 1]
+    gz = T.tpos[ht, 2] - WP[h, 2]
     if move and math.sqrt(gx * gx + gy * gy + gz * gz) > 0.1:
         root[0] += gx
         root[1] += gy
@@ -357,26 +425,29 @@ def place_root(S, T, off, Q, root, iparams, threshold, WQ, WP):  # pragma: no co
 
 
 @nb.njit(cache=True)
-def limb_goals(T, Q, WQ, WP, limbs, info, direction, targets, poles, use_pole):
+def limb_goals(T, Q, WQ, WP, limbs, info, direction, targets, poles, use_pole, turns):
     # pragma: no cover - compiled
     """Targets and poles of the two-bone limbs at the state ``WQ``, ``WP`` (``natural_all``):
     the target's pole, or a natural one: elbows along ``direction`` in the trunk's frame from
-    the shoulder, knees toward where the foot points (its target orientation, else its own)."""
+    the shoulder, knees toward where the foot points (its target orientation, else its own);
+    ``turns (L, 4)``: the end joint's target orientation (NaN: none)."""
     for i in range(limbs.shape[0]):
         u, e = limbs[i, 0], limbs[i, 2]
         t, kind, strength, torso = info[i, 0], info[i, 1], info[i, 2], info[i, 3]
         for c in range(3):
-            targets[i, c] = T[0][t, c]
+            targets[i, c] = T.tpos[t, c]
+        for c in range(4):  # a foot's orientation (a wrist's is left to the solve: ...)
+            turns[i, c] = T.tori[t, c] if (T.has_ori[t] and kind == 1) else np.nan
         use_pole[i] = strength
         if strength == 1:
             for c in range(3):
-                poles[i, c] = T[10][t, c]
+                poles[i, c] = T.pole_pos[t, c]
             continue
         if kind == 0:
             v = qrot(WQ[torso, 0], WQ[torso, 1], WQ[torso, 2], WQ[torso, 3], direction[i, 0],
                      direction[i, 1], direction[i, 2])
-        elif T[3][t]:
-            f = T[1][t]
+        elif T.has_ori[t]:
+            f = T.tori[t]
             v = qrot(f[0], f[1], f[2], f[3], 0.0, 0.0, 1.0)
         else:
             v = qrot(WQ[e, 0], WQ[e, 1], WQ[e, 2], WQ[e, 3], 0.0, 0.0, 1.0)
@@ -389,11 +460,11 @@ def limb_goals(T, Q, WQ, WP, limbs, info, direction, targets, poles, use_pole):
 @nb.njit(cache=True)
 def set_joint(j, S, Q, A, qw, qx, qy, qz, work):  # pragma: no cover - compiled
     """Set moved joint ``j``'s local rotation to ``q``, projected onto its limits."""
-    rest = S[1]
-    if S[2][j] == 1:
+    rest = S.rest
+    if S.modes[j] == 1:
         m = qmul(rest[j, 0], -rest[j, 1], -rest[j, 2], -rest[j, 3], qw, qx, qy, qz)
-        n = S[5][j]
-        mm, _ = project_euler_motion(m[0], m[1], m[2], m[3], S[4][j], n, S[6][j], S[7][j],
+        n = S.n_axes[j]
+        mm, _ = project_euler_motion(m[0], m[1], m[2], m[3], S.axes[j], n, S.lower[j], S.upper[j],
                                      work)
         for k in range(n):
             A[j, k] = work[k]
@@ -428,7 +499,7 @@ def two_bone(S, off, Q, A, WQ, WP, u, m, e, tgt, pole, use_pole, work):
     inside the limits (the algorithm of
     ``ik/two_bone.py``). ``WQ``, ``WP``: forward kinematics of the state (stale afterwards).
     Returns the distance left from ``e`` to ``tgt``."""
-    rest, axes, lower, upper = S[1], S[4], S[6], S[7]
+    rest, axes, lower, upper = S.rest, S.axes, S.lower, S.upper
     nx, ny, nz = axes[m, 0, 0], axes[m, 0, 1], axes[m, 0, 2]
     rm = rest[m]
     au = qrot(rm[0], -rm[1], -rm[2], -rm[3], -off[m, 0], -off[m, 1], -off[m, 2])
@@ -493,7 +564,7 @@ def two_bone(S, off, Q, A, WQ, WP, u, m, e, tgt, pole, use_pole, work):
             psi = math.atan2(dx * crx + dy * cry + dz * crz, kx * px + ky * py + kz * pz)
             if use_pole == 2:
                 psi *= min(1.0, abs(best) / _NATURAL_POLE_BEND)
-    p = S[0][u]
+    p = S.parents[u]
     if p >= 0:
         pw, pxq, pyq, pzq = WQ[p, 0], WQ[p, 1], WQ[p, 2], WQ[p, 3]
     else:
@@ -528,11 +599,21 @@ def two_bone(S, off, Q, A, WQ, WP, u, m, e, tgt, pole, use_pole, work):
 
 
 @nb.njit(cache=True)
-def limbs_first(S, off, Q, A, root, limbs, targets, poles, use_pole, WQ, WP, work):
+def limbs_first(S, off, Q, A, root, limbs, targets, poles, use_pole, turns, WQ, WP, work):
     # pragma: no cover - compiled
     """Two-bone solve of each limb ``limbs[i] = (upper, middle, end)`` toward ``targets[i]``,
-    in order (forward kinematics refreshed between limbs)."""
+    in order (forward kinematics refreshed between limbs), then its end joint turned to the
+    world rotation ``turns[i]`` (unless NaN), inside its limits."""
     for i in range(limbs.shape[0]):
-        fk(S[0], off, Q, root, WQ, WP)
-        two_bone(S, off, Q, A, WQ, WP, limbs[i, 0], limbs[i, 1], limbs[i, 2], targets[i],
-                 poles[i], use_pole[i], work)
+        fk(S.parents, off, Q, root, WQ, WP)
+        u, m, e = limbs[i, 0], limbs[i, 1], limbs[i, 2]
+        two_bone(S, off, Q, A, WQ, WP, u, m, e, targets[i], poles[i], use_pole[i], work)
+        t = turns[i]
+        if math.isnan(t[0]) or S.modes[e] == 0:
+            continue
+        # the end's parent's world rotation after the two-bone turn (WQ is stale below u)
+        p = S.parents[u]
+        wu = qmul(WQ[p, 0], WQ[p, 1], WQ[p, 2], WQ[p, 3], Q[u, 0], Q[u, 1], Q[u, 2], Q[u, 3])
+        wm = qmul(wu[0], wu[1], wu[2], wu[3], Q[m, 0], Q[m, 1], Q[m, 2], Q[m, 3])
+        loc = qmul(wm[0], -wm[1], -wm[2], -wm[3], t[0], t[1], t[2], t[3])
+        set_joint(e, S, Q, A, loc[0], loc[1], loc[2], loc[3], work)

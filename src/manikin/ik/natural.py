@@ -31,6 +31,7 @@ import numpy as np
 from ..errors import ManikinError
 from ..skeleton import Pose, cached
 from . import _natural_kernels
+from ._state import target_values
 from .chain import get_chain
 from .result import IKResult
 from .targets import Target, as_target
@@ -101,8 +102,11 @@ def prior_weight(posture) -> float:
 
 def applies(skeleton) -> bool:
     """True for an H-Anim humanoid (the skeletons ``solve_ik`` solves naturally by default)."""
-    names = set(skeleton.names)
-    return all(n in names for n in HUMANOID_JOINTS)
+    def humanoid():
+        names = set(skeleton.names)
+        return all(n in names for n in HUMANOID_JOINTS)
+
+    return cached(skeleton, "ik.natural.applies", humanoid)
 
 
 class _Model:
@@ -138,7 +142,7 @@ def dof_weights(skeleton, chain, posture: bool = True) -> tuple[np.ndarray, np.n
     reference is the start pose; inf: no posture term)."""
     m = _model(skeleton)
     S = chain.static
-    dof_joint, dof_type, dof_k = S[12], S[13], S[14]
+    dof_joint, dof_type, dof_k = S.dof_joint, S.dof_type, S.dof_k
     n = chain.n_dof
     winv = np.empty(n)
     ref = np.full(n, np.nan)
@@ -283,6 +287,14 @@ class _Plan:
         ip[4] = skeleton.index("skullbase") if "skullbase" in skeleton.names else 0
         ip[5] = move_root is True
         self.iparams = ip
+        if ip[1] and ip[2] >= 0:
+            # a root target that fixes the whole root (position and orientation, or the
+            # orientation of a root that only turns): the root is placed on it before the solve
+            # (``place_root``) and held there, so the limbs and the trunk below it are separate
+            # systems (``weighted_step`` solves each on its own)
+            s = sigs[ip[2]]
+            if s[1] and (s[0] or move_root is not True):
+                self.winv[chain.static.dof_joint == 0] = 0.0
         rows = []
         if human:
             torso = skeleton.index(TORSO) if TORSO in skeleton.names else 0
@@ -303,20 +315,9 @@ class _Plan:
         self.limb_dir = np.array([r[2] for r in rows], float).reshape(-1, 3)
 
     def pack(self, tlist) -> np.ndarray:
-        """The flat target values (``_state.unpack_targets``) of the user's ``tlist``."""
-        tf = self.tf.copy()
-        E = self.E
-        for e, t in enumerate(tlist):
-            if t.position is not None:
-                tf[3 * e:3 * e + 3] = t.position
-            if t.orientation is not None:
-                tf[3 * E + 4 * e:3 * E + 4 * e + 4] = t.orientation
-            tf[7 * E + e] = t.weight
-            tf[8 * E + e] = t.orientation_weight * t.weight
-            if t.pole is not None:
-                tf[9 * E + 3 * e:9 * E + 3 * e + 3] = t.pole
-                tf[12 * E + e] = 0.1 * t.weight
-        return tf
+        """The flat target values (``_state.unpack_targets``) of the user's ``tlist``; the
+        pins keep the plan's placeholders (the kernel fills them)."""
+        return target_values(tlist, self.E, self.tf.copy())
 
 
 def _plan(skeleton, names, sigs, base, frozen, max_chain_length, move_root, pin_feet,
