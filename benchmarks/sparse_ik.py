@@ -48,7 +48,7 @@ STEP = 10
 # natural's iterations per frame (the default 40 mostly runs out while the posture settles):
 # 3 points 15 (as accurate as 40, ~2.5x less CPU); 6 points 6: with the pelvis placed on its
 # target and the legs solved in closed form, only the trunk and arms iterate (docs/ik.md,
-# "Time": 0.95 / 0.79 cm cold / warm with 15, 1.22 / 0.81 with 6)
+# "Time": 0.95 / 0.79 cm cold / warm with 15, 1.22 / 0.81 with 6, 1.40 / 0.84 with 5)
 METHODS = {"natural": {"method": "natural", "posture": "prior"}, "dls": {"method": "dls"}}
 ITERATIONS = {"6 points": 6, "3 points": 15}
 
