@@ -35,7 +35,7 @@ from ._state import (
     unpack_static,
     unpack_targets,
 )
-from ._tasks import converged, errors, finish, jacobian
+from ._tasks import cap_step, converged, errors, finish, jacobian
 from .dls import cholesky_solve
 
 _SWIVEL_FRACTIONS = (1.0, 0.5, 0.0)
@@ -187,19 +187,6 @@ def drop_locked(S, A, active, delta):  # pragma: no cover - compiled
             active[d] = False
             again = True
     return again
-
-
-@nb.njit(cache=True, inline="always")
-def cap_step(delta, step):  # pragma: no cover - compiled
-    """Scale ``delta`` so that no DOF moves more than ``step``; returns its largest move."""
-    big = 0.0
-    for d in range(delta.shape[0]):
-        big = max(big, abs(delta[d]))
-    if big > step:
-        for d in range(delta.shape[0]):
-            delta[d] *= step / big
-        big = step
-    return big
 
 
 @nb.njit(cache=True, inline="always")

@@ -358,17 +358,25 @@ def trial_buffers(J, m, E, n):  # pragma: no cover - compiled
                  omega, buf[o + n:o + n + 6])
 
 
-@nb.njit(cache=True, _nrt=False)
-def try_step(S, T, off, Q, A, root, step, W):  # pragma: no cover - compiled
-    """Scale the step ``W.delta`` so that no DOF moves more than ``step``, apply it to a copy
-    of the state (linearised at ``W.WQ``): the trial; returns its error (``errors``)."""
-    delta = W.delta
+@nb.njit(cache=True, inline="always")
+def cap_step(delta, step):  # pragma: no cover - compiled
+    """Scale ``delta`` so that no DOF moves more than ``step``; returns its largest move."""
     big = 0.0
     for d in range(delta.shape[0]):
         big = max(big, abs(delta[d]))
     if big > step:
         for d in range(delta.shape[0]):
             delta[d] *= step / big
+        big = step
+    return big
+
+
+@nb.njit(cache=True, _nrt=False)
+def try_step(S, T, off, Q, A, root, step, W):  # pragma: no cover - compiled
+    """Scale the step ``W.delta`` so that no DOF moves more than ``step``, apply it to a copy
+    of the state (linearised at ``W.WQ``): the trial; returns its error (``errors``)."""
+    delta = W.delta
+    cap_step(delta, step)
     Q2, A2, root2 = W.Q2, W.A2, W.root2
     for j in range(Q.shape[0]):
         for c in range(4):
