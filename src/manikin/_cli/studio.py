@@ -71,11 +71,9 @@ def build_studio(args: argparse.Namespace):
     populate = None
     has_project = args.project is not None and (Path(args.project) / SCENE_FILE).exists()
     if not has_project:
-        if args.no_family:
-            pass
-        elif args.files or args.drive is not None:
-            default_family(studio.state)
-        else:
+        if not args.no_family and (args.files or args.drive is not None):
+            default_family(studio.state)  # placed before the files; --drive picks from it
+        elif not args.no_family:
             populate = default_family
         x = 1.2 * 2.5 if not args.no_family else 0.0
         for path in args.files:
